@@ -4,6 +4,8 @@
 #include <cstring>
 #include <exception>
 
+#include <glog/logging.h>
+
 #include "host/cli/command.h"
 
 namespace vsn {
@@ -37,6 +39,10 @@ static void PrintUsage(FILE* out) {
 }
 
 int main(int argc, char** argv) {
+  // Ceres logs a failed solve through glog at ERROR level; every caller
+  // reports its solver's failures itself, so only fatal messages remain.
+  FLAGS_minloglevel = google::GLOG_FATAL;
+  google::InitGoogleLogging(argv[0]);
   if (argc < 2) {
     PrintUsage(stderr);
     return 2;

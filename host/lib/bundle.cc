@@ -12,6 +12,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 
+#include "host/lib/bundle_lm.h"
 #include "host/lib/cost_functions.h"
 
 namespace vsn {
@@ -232,6 +233,8 @@ void BuildBundleProblem(const BundleState& state, const BundleOptions& options,
 }
 
 bool SolveBundle(const BundleOptions& options, BundleState* state, BundleSummary* summary) {
+  if (!options.refine_intrinsics && !options.use_ceres)
+    return SolveBundleLM(options, state, summary);
   const auto start = std::chrono::steady_clock::now();
   *summary = BundleSummary();
   BundleBlocks blocks;
@@ -318,81 +321,102 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
   blocks.From(state);
   ceres::QuaternionManifold qm;
   ceres::SphereManifold<3> sm;
-  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(dim, dim);  // in Ceres's tangent
   double ssr = 0;
   int n = 0, frames = 0;
-  // Observations of each frame (state.obs is not necessarily grouped).
-  std::vector<std::vector<int>> by_frame(state.frames.size());
-  for (size_t i = 0; i < state.obs.size(); ++i) {
-    if (state.Used(state.obs[i])) by_frame[state.obs[i].frame_index].push_back(static_cast<int>(i));
-  }
-  for (size_t f = 0; f < state.frames.size(); ++f) {
-    const auto& list = by_frame[f];
-    if (list.empty()) continue;
-    ++frames;
-    // Local camera-side columns of this frame.
-    std::vector<int> local_cols;  // global column of each local column
-    std::vector<int> local_of(dim, -1);
-    auto local = [&](int global) {
-      if (local_of[global] < 0) {
-        local_of[global] = static_cast<int>(local_cols.size());
-        local_cols.push_back(global);
-      }
-      return local_of[global];
-    };
-    const int rows = 2 * static_cast<int>(list.size());
-    Eigen::MatrixXd Jf = Eigen::MatrixXd::Zero(rows, 5);
-    // Column map per row block: up to 6 + nparams columns.
-    std::vector<std::vector<std::pair<int, Eigen::Vector2d>>> jc(list.size());
-    Eigen::Matrix<double, 4, 3, Eigen::RowMajor> qplus;
-    Eigen::Matrix<double, 3, 2, Eigen::RowMajor> dplus;
-    sm.PlusJacobian(blocks.wand[f].data() + 3, dplus.data());
-    for (size_t r = 0; r < list.size(); ++r) {
-      const BundleObservation& o = state.obs[list[r]];
-      const int c = o.camera;
-      const Camera& cam = state.cameras[c];
-      const int np = static_cast<int>(cam.params.size());
-      std::unique_ptr<ceres::CostFunction> cost(VisitCameraModel(cam.model, [&](auto model) {
-        using Model = decltype(model);
-        return WandMarkerReprojection<Model>::Create(o.uv, state.offsets[o.marker]);
-      }));
-      const double* params[5] = {blocks.intrinsics[c].data(), blocks.q[c].data(),
-                                 blocks.t[c].data(), blocks.wand[f].data(),
-                                 blocks.wand[f].data() + 3};
-      Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor> Ji(2, np);
-      Eigen::Matrix<double, 2, 4, Eigen::RowMajor> Jq;
-      Eigen::Matrix<double, 2, 3, Eigen::RowMajor> Jt, Jp, Jd;
-      double* jac[5] = {Ji.data(), Jq.data(), Jt.data(), Jp.data(), Jd.data()};
-      double res[2];
-      if (!cost->Evaluate(params, res, jac)) {
-        if (error) *error = "covariance: a marker projects behind its camera";
-        return false;
-      }
-      ssr += res[0] * res[0] + res[1] * res[1];
-      n += 2;
-      Jf.block(2 * r, 0, 2, 3) = Jp;
-      Jf.block(2 * r, 3, 2, 2) = Jd * dplus;
-      if (pose_index[c] >= 0) {
-        qm.PlusJacobian(blocks.q[c].data(), qplus.data());
-        const Eigen::Matrix<double, 2, 3> Jqt = Jq * qplus;
-        for (int k = 0; k < 3; ++k) jc[r].emplace_back(local(pose_index[c] + k), Jqt.col(k));
-        for (int k = 0; k < 3; ++k) jc[r].emplace_back(local(pose_index[c] + 3 + k), Jt.col(k));
-      }
-      if (intr_index[c] >= 0) {
-        for (int k = 0; k < np; ++k) jc[r].emplace_back(local(intr_index[c] + k), Ji.col(k));
-      }
+  if (!refine_intrinsics) {
+    // The fast path (bundle_lm.h): its rotation tangent is twice Ceres's
+    // QuaternionManifold delta, so J_ceres = J T with T = diag(2,2,2,1,1,1).
+    ReducedCameraSystem rcs;
+    std::string why;
+    if (!ComputeReducedCameraSystem(state, 2, &rcs, &why)) {
+      if (error) *error = "covariance: " + why;
+      return false;
     }
-    const int nl = static_cast<int>(local_cols.size());
-    Eigen::MatrixXd Jc = Eigen::MatrixXd::Zero(rows, nl);
-    for (size_t r = 0; r < list.size(); ++r) {
-      for (const auto& [col, v] : jc[r]) Jc.block(2 * r, col, 2, 1) = v;
+    pose_index = rcs.pose_index;
+    dim = static_cast<int>(rcs.S.rows());
+    Eigen::VectorXd T = Eigen::VectorXd::Ones(dim);
+    for (int c = 0; c < m; ++c)
+      if (pose_index[c] >= 0) T.segment<3>(pose_index[c]).setConstant(2.0);
+    S = T.asDiagonal() * rcs.S * T.asDiagonal();
+    ssr = rcs.ssr;
+    n = rcs.num_residuals;
+    frames = rcs.num_frames;
+  } else {
+    // Observations of each frame (state.obs is not necessarily grouped).
+    std::vector<std::vector<int>> by_frame(state.frames.size());
+    for (size_t i = 0; i < state.obs.size(); ++i) {
+      if (state.Used(state.obs[i]))
+        by_frame[state.obs[i].frame_index].push_back(static_cast<int>(i));
     }
-    const Eigen::Matrix<double, 5, 5> Hff = Jf.transpose() * Jf;
-    const Eigen::MatrixXd Hcf = Jc.transpose() * Jf;
-    Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(Hff);
-    const Eigen::MatrixXd Sl = Jc.transpose() * Jc - Hcf * ldlt.solve(Hcf.transpose());
-    for (int a = 0; a < nl; ++a)
-      for (int b = 0; b < nl; ++b) S(local_cols[a], local_cols[b]) += Sl(a, b);
+    for (size_t f = 0; f < state.frames.size(); ++f) {
+      const auto& list = by_frame[f];
+      if (list.empty()) continue;
+      ++frames;
+      // Local camera-side columns of this frame.
+      std::vector<int> local_cols;  // global column of each local column
+      std::vector<int> local_of(dim, -1);
+      auto local = [&](int global) {
+        if (local_of[global] < 0) {
+          local_of[global] = static_cast<int>(local_cols.size());
+          local_cols.push_back(global);
+        }
+        return local_of[global];
+      };
+      const int rows = 2 * static_cast<int>(list.size());
+      Eigen::MatrixXd Jf = Eigen::MatrixXd::Zero(rows, 5);
+      // Column map per row block: up to 6 + nparams columns.
+      std::vector<std::vector<std::pair<int, Eigen::Vector2d>>> jc(list.size());
+      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> qplus;
+      Eigen::Matrix<double, 3, 2, Eigen::RowMajor> dplus;
+      sm.PlusJacobian(blocks.wand[f].data() + 3, dplus.data());
+      for (size_t r = 0; r < list.size(); ++r) {
+        const BundleObservation& o = state.obs[list[r]];
+        const int c = o.camera;
+        const Camera& cam = state.cameras[c];
+        const int np = static_cast<int>(cam.params.size());
+        std::unique_ptr<ceres::CostFunction> cost(VisitCameraModel(cam.model, [&](auto model) {
+          using Model = decltype(model);
+          return WandMarkerReprojection<Model>::Create(o.uv, state.offsets[o.marker]);
+        }));
+        const double* params[5] = {blocks.intrinsics[c].data(), blocks.q[c].data(),
+                                   blocks.t[c].data(), blocks.wand[f].data(),
+                                   blocks.wand[f].data() + 3};
+        Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor> Ji(2, np);
+        Eigen::Matrix<double, 2, 4, Eigen::RowMajor> Jq;
+        Eigen::Matrix<double, 2, 3, Eigen::RowMajor> Jt, Jp, Jd;
+        double* jac[5] = {Ji.data(), Jq.data(), Jt.data(), Jp.data(), Jd.data()};
+        double res[2];
+        if (!cost->Evaluate(params, res, jac)) {
+          if (error) *error = "covariance: a marker projects behind its camera";
+          return false;
+        }
+        ssr += res[0] * res[0] + res[1] * res[1];
+        n += 2;
+        Jf.block(2 * r, 0, 2, 3) = Jp;
+        Jf.block(2 * r, 3, 2, 2) = Jd * dplus;
+        if (pose_index[c] >= 0) {
+          qm.PlusJacobian(blocks.q[c].data(), qplus.data());
+          const Eigen::Matrix<double, 2, 3> Jqt = Jq * qplus;
+          for (int k = 0; k < 3; ++k) jc[r].emplace_back(local(pose_index[c] + k), Jqt.col(k));
+          for (int k = 0; k < 3; ++k) jc[r].emplace_back(local(pose_index[c] + 3 + k), Jt.col(k));
+        }
+        if (intr_index[c] >= 0) {
+          for (int k = 0; k < np; ++k) jc[r].emplace_back(local(intr_index[c] + k), Ji.col(k));
+        }
+      }
+      const int nl = static_cast<int>(local_cols.size());
+      Eigen::MatrixXd Jc = Eigen::MatrixXd::Zero(rows, nl);
+      for (size_t r = 0; r < list.size(); ++r) {
+        for (const auto& [col, v] : jc[r]) Jc.block(2 * r, col, 2, 1) = v;
+      }
+      const Eigen::Matrix<double, 5, 5> Hff = Jf.transpose() * Jf;
+      const Eigen::MatrixXd Hcf = Jc.transpose() * Jf;
+      Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(Hff);
+      const Eigen::MatrixXd Sl = Jc.transpose() * Jc - Hcf * ldlt.solve(Hcf.transpose());
+      for (int a = 0; a < nl; ++a)
+        for (int b = 0; b < nl; ++b) S(local_cols[a], local_cols[b]) += Sl(a, b);
+    }
   }
   int p = 5 * frames + dim;
   cov->num_residuals = n;
@@ -463,35 +487,20 @@ bool TriangulatePoint(const std::vector<const Camera*>& cameras,
   const Eigen::Vector3d sv = svd.singularValues();
   if (!(sv[2] > 1e-9 * sv[0])) return false;
   Eigen::Vector3d X = A.ldlt().solve(b);
-  // Gauss-Newton on the reprojection error (numerical Jacobian, 3 columns).
+  // Gauss-Newton on the reprojection error (the projections' Jacobians).
   for (int it = 0; it < gauss_newton_iterations; ++it) {
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
     bool ok = true;
     for (size_t i = 0; i < n && ok; ++i) {
-      const auto p0 = Project(*cameras[i], cam_from_x[i], X);
-      if (!p0) {
-        ok = false;
-        break;
-      }
-      const double h = 1e-6 * (1 + X.norm());
-      Eigen::Matrix<double, 2, 3> J;
-      for (int k = 0; k < 3; ++k) {
-        Eigen::Vector3d Xp = X, Xm = X;
-        Xp[k] += h;
-        Xm[k] -= h;
-        const auto pp = Project(*cameras[i], cam_from_x[i], Xp);
-        const auto pm = Project(*cameras[i], cam_from_x[i], Xm);
-        if (!pp || !pm) {
-          ok = false;
-          break;
-        }
-        J.col(k) = (*pp - *pm) / (2 * h);
-      }
+      Eigen::Vector2d p;
+      Eigen::Matrix<double, 2, 3> Jp;
+      ok = cameras[i]->ImgFromCam(cam_from_x[i] * X, &p, &Jp) && p.allFinite() && Jp.allFinite();
       if (!ok) break;
-      const Eigen::Vector2d r = *p0 - uv[i];
-      H += J.transpose() * J;
-      g += J.transpose() * r;
+      const Eigen::Matrix<double, 2, 3> J = Jp * cam_from_x[i].R();
+      const Eigen::Vector2d r = p - uv[i];
+      H.noalias() += J.transpose() * J;
+      g.noalias() += J.transpose() * r;
     }
     if (!ok) break;
     const Eigen::Vector3d step = H.ldlt().solve(g);

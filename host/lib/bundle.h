@@ -87,8 +87,11 @@ struct BundleOptions {
   double function_tolerance = 1e-14;   // Ceres's relative cost change to stop
   double gradient_tolerance = 1e-14;   // Ceres's max-norm of the gradient
   double parameter_tolerance = 1e-14;  // Ceres's relative step size
+  double step_sigmas = 0.1;            // bundle_lm.h also stops when a step moved the cameras
+                                       // by less (Mahalanobis, sigma from the residuals)
   int num_threads = 2;                 // Jacobian evaluation and linear solver threads
-  bool sparse_schur = true;            // SPARSE_SCHUR (else DENSE_SCHUR)
+  bool sparse_schur = true;            // Ceres path: SPARSE_SCHUR (else DENSE_SCHUR)
+  bool use_ceres = false;              // Ceres even with fixed intrinsics (else bundle_lm.h)
   bool verbose = false;                // Ceres's per-iteration log to stderr
 };
 
@@ -120,7 +123,9 @@ struct BundleBlocks {
 void BuildBundleProblem(const BundleState& state, const BundleOptions& options,
                         BundleBlocks* blocks, ceres::Problem* problem);
 
-// Build, solve, write back. False (with summary->why) when Ceres fails.
+// Build, solve, write back. False (with summary->why) when the solver fails.
+// Fixed intrinsics go to SolveBundleLM (bundle_lm.h) unless use_ceres;
+// refine_intrinsics to Ceres (BuildBundleProblem).
 bool SolveBundle(const BundleOptions& options, BundleState* state, BundleSummary* summary);
 
 // Predicted pixel of an observation's marker; nullopt when behind the camera.

@@ -58,7 +58,7 @@ struct CalibrateOptions {
   int robust_max_iterations = 30;    // LM iterations of a robust pass
   int final_max_iterations = 200;    // LM iterations of the final pass
   double robust_tolerance = 1e-8;    // Ceres function/gradient/parameter tolerance, robust passes
-  double final_tolerance = 1e-14;    // ... of the final pass (noise-free data reaches ~1e-6 px)
+  double final_tolerance = 1e-10;    // ... of the final pass (noise-free data still reach ~4e-8 px)
   int num_threads = 2;               // Ceres threads
   bool sparse_schur = true;          // SPARSE_SCHUR, else DENSE_SCHUR
   bool compute_covariance = true;    // position_std from the final problem's covariance

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <ceres/jet.h>
 #include <opencv2/core.hpp>
 
 #include "host/lib/io_util.h"
@@ -26,6 +27,23 @@ int CameraModelNumParams(CameraModelId id) {
 bool Camera::ImgFromCam(const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv) const {
   return VisitCameraModel(model, [&](auto m) {
     return decltype(m)::ImgFromCam(params.data(), p_cam.data(), uv->data());
+  });
+}
+
+bool Camera::ImgFromCam(const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv,
+                        Eigen::Matrix<double, 2, 3>* d_uv_d_p) const {
+  return VisitCameraModel(model, [&](auto m) {
+    using Model = decltype(m);
+    using Jet = ceres::Jet<double, 3>;
+    Jet p[3], in[Model::kNumParams], out[2];
+    for (int i = 0; i < 3; ++i) p[i] = Jet(p_cam[i], i);
+    for (int i = 0; i < Model::kNumParams; ++i) in[i] = Jet(params[i]);
+    if (!Model::ImgFromCam(in, p, out)) return false;
+    for (int r = 0; r < 2; ++r) {
+      (*uv)[r] = out[r].a;
+      d_uv_d_p->row(r) = out[r].v.transpose();
+    }
+    return true;
   });
 }
 

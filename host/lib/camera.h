@@ -44,6 +44,10 @@ struct Camera {
   // Projects a point in the camera frame; false when the model rejects it
   // (behind the camera). Does not check the image bounds (see InImage).
   bool ImgFromCam(const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv) const;
+  // The same with the 2x3 Jacobian d(uv)/d(p_cam) (automatic differentiation
+  // through the model).
+  bool ImgFromCam(const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv,
+                  Eigen::Matrix<double, 2, 3>* d_uv_d_p) const;
   // Unit bearing of a pixel, or nullopt where the model has no inverse.
   std::optional<Eigen::Vector3d> CamFromImg(const Eigen::Vector2d& uv) const;
   // Inside the image: -0.5 <= u < width - 0.5 (pixel centres at integers).
