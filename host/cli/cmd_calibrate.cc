@@ -33,6 +33,8 @@ void Usage(FILE* out) {
                "  --threads N            Ceres threads (default 2)\n"
                "  --no-partial           do not use partially seen wands\n"
                "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
+               "  --ceres-ba             global BA by Ceres (SPARSE_SCHUR) instead of vsn's LM\n"
+               "                         (the same optimum, slower: a baseline)\n"
                "  --quiet                no tables, only errors\n"
                "  --verbose              time per stage and solver reports on stderr\n"
                "exit status: 0 every camera calibrated; 1 bad input or failure (nothing\n"
@@ -116,6 +118,8 @@ int RunCalibrate(int argc, char** argv) {
       opt.refine_intrinsics = true;
     } else if (a == "--fallback-pairwise") {
       opt.fallback_pairwise = true;
+    } else if (a == "--ceres-ba") {
+      opt.ceres_ba = true;
     } else if (a == "--no-partial") {
       opt.use_partial = false;
     } else if (a == "--quiet") {

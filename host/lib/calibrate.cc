@@ -334,6 +334,7 @@ BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma) {
   b.function_tolerance = b.gradient_tolerance = b.parameter_tolerance = opt.robust_tolerance;
   b.num_threads = opt.num_threads;
   b.sparse_schur = opt.sparse_schur;
+  b.use_ceres = opt.ceres_ba;
   b.verbose = opt.verbose;
   return b;
 }
@@ -538,6 +539,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     fo.function_tolerance = fo.gradient_tolerance = fo.parameter_tolerance = opt.final_tolerance;
     fo.num_threads = opt.num_threads;
     fo.sparse_schur = opt.sparse_schur;
+    fo.use_ceres = opt.ceres_ba;
     fo.verbose = opt.verbose;
     BundleSummary bs;
     final_ok = SolveBundle(fo, &st, &bs);

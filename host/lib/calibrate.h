@@ -60,7 +60,8 @@ struct CalibrateOptions {
   double robust_tolerance = 1e-8;    // Ceres function/gradient/parameter tolerance, robust passes
   double final_tolerance = 1e-10;    // ... of the final pass (noise-free data still reach ~4e-8 px)
   int num_threads = 2;               // Ceres threads
-  bool sparse_schur = true;          // SPARSE_SCHUR, else DENSE_SCHUR
+  bool sparse_schur = true;          // Ceres BA: SPARSE_SCHUR, else DENSE_SCHUR
+  bool ceres_ba = false;             // global BA by Ceres also with fixed intrinsics (baseline)
   bool compute_covariance = true;    // position_std from the final problem's covariance
   bool verbose = false;              // stage log to stderr
 };
