@@ -4,6 +4,8 @@
 #include <atomic>
 #include <cmath>
 #include <memory>
+#include <numeric>
+#include <random>
 #include <string>
 #include <thread>
 
@@ -21,10 +23,14 @@ namespace {
 
 // ---- index of full views ------------------------------------------------------
 
-// A camera's full view of a frame: obs.obs[first + k] is marker k.
+// A camera's full view of a frame: obs.obs[first + k] is marker k. The mean
+// pixel of the markers is kept beside it: the k-means++ vectors of every
+// common frame are then read from the two sorted lists, not gathered from
+// all over obs.obs (cache misses dominated the stage on large datasets).
 struct FullView {
   int64_t frame;
   int first;
+  Eigen::Vector2d mean_uv;  // px
 };
 
 std::vector<std::vector<FullView>> IndexFullViews(const WandObservations& obs, int num_cameras) {
@@ -39,10 +45,29 @@ std::vector<std::vector<FullView>> IndexFullViews(const WandObservations& obs, i
     bool full = j - i == nm;
     for (int k = 0; full && k < nm; ++k) full = obs.obs[i + k].marker == k;
     const int c = obs.obs[i].camera;
-    if (full && c >= 0 && c < num_cameras) views[c].push_back({obs.obs[i].frame, i});
+    if (full && c >= 0 && c < num_cameras) {
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (int k = 0; k < nm; ++k) mean += obs.obs[i + k].uv;
+      views[c].push_back({obs.obs[i].frame, i, mean / nm});
+    }
     i = j;
   }
   return views;
+}
+
+// Frames in both camera's full views (merge of the two sorted lists).
+int CountCommonFrames(const std::vector<FullView>& va, const std::vector<FullView>& vb) {
+  int n = 0;
+  for (size_t i = 0, j = 0; i < va.size() && j < vb.size();) {
+    if (va[i].frame < vb[j].frame) {
+      ++i;
+    } else if (vb[j].frame < va[i].frame) {
+      ++j;
+    } else {
+      ++n, ++i, ++j;
+    }
+  }
+  return n;
 }
 
 // ---- residuals of the pairwise BA (intrinsics constant: short jets) -----------
@@ -121,6 +146,7 @@ struct PairFrame {
   std::vector<Eigen::Vector2d> uv_a, uv_b;
   std::vector<Eigen::Vector3d> x_a, x_b;
   bool swap = false;  // 2-marker wand: b's A/B are a's B/A
+  int priority = 0;   // order of preference for the BA subset (k-means++ order), lower first
 };
 
 bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservations& obs,
@@ -136,14 +162,14 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
   const Camera& cb = cameras[b];
 
   // 1. common full-wand frames
-  std::vector<std::pair<int, int>> common;  // (first obs in a, first obs in b)
+  std::vector<std::pair<int, int>> common;  // (index in va, index in vb)
   for (size_t i = 0, j = 0; i < va.size() && j < vb.size();) {
     if (va[i].frame < vb[j].frame) {
       ++i;
     } else if (vb[j].frame < va[i].frame) {
       ++j;
     } else {
-      common.push_back({va[i].first, vb[j].first});
+      common.push_back({static_cast<int>(i), static_cast<int>(j)});
       ++i, ++j;
     }
   }
@@ -156,6 +182,7 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
 
   // 2. the subset for RANSAC and BA
   std::vector<int> sel;
+  std::vector<int> priority;  // per sel entry (filled below)
   if (opt.selection == PairSelection::kAll || opt.max_frames <= 0 ||
       static_cast<int>(common.size()) <= opt.max_frames) {
     sel.resize(common.size());
@@ -164,33 +191,46 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
     PointSelectionOptions so;
     so.k = opt.max_frames;
     so.seed = opt.seed;
+    so.max_candidates_per_k = opt.kmeans_candidates_per_k;
     if (opt.selection == PairSelection::kRandom) {
       sel = SelectPointsRandom(static_cast<int>(common.size()), so);
     } else {
       std::vector<Eigen::Vector4d> x4(common.size());
-      for (size_t i = 0; i < common.size(); ++i) {
-        Eigen::Vector2d ma = Eigen::Vector2d::Zero(), mb = Eigen::Vector2d::Zero();
-        for (int k = 0; k < nm; ++k) {
-          ma += obs.obs[common[i].first + k].uv;
-          mb += obs.obs[common[i].second + k].uv;
-        }
-        x4[i] << ma / nm, mb / nm;
-      }
+      for (size_t i = 0; i < common.size(); ++i)
+        x4[i] << va[common[i].first].mean_uv, vb[common[i].second].mean_uv;
       sel = SelectPointsKMeansPP(x4, so);
-      std::sort(sel.begin(), sel.end());
+      // keep the k-means++ order as the BA's preference (the first chosen
+      // are the most spread), the frames themselves in index order
+      std::vector<std::pair<int, int>> by_index(sel.size());
+      for (size_t r = 0; r < sel.size(); ++r) by_index[r] = {sel[r], static_cast<int>(r)};
+      std::sort(by_index.begin(), by_index.end());
+      priority.resize(sel.size());
+      for (size_t r = 0; r < sel.size(); ++r)
+        sel[r] = by_index[r].first, priority[r] = by_index[r].second;
     }
+  }
+  // kAll: every common frame, in the BA too
+  const int ba_max_frames = opt.selection == PairSelection::kAll ? 0 : opt.ba_max_frames;
+  if (priority.empty() && ba_max_frames > 0 && static_cast<int>(sel.size()) > ba_max_frames) {
+    // no k-means++ order: a seeded random preference
+    priority.resize(sel.size());
+    std::iota(priority.begin(), priority.end(), 0);
+    std::shuffle(priority.begin(), priority.end(), std::mt19937_64(opt.seed));
   }
 
   // 3. bearings and the essential matrix
   std::vector<PairFrame> frames;
   frames.reserve(sel.size());
-  for (int s : sel) {
+  for (size_t r = 0; r < sel.size(); ++r) {
+    const int s = sel[r];
     PairFrame f;
-    f.frame = obs.obs[common[s].first].frame;
+    f.priority = priority.empty() ? 0 : priority[r];
+    const int first_a = va[common[s].first].first, first_b = vb[common[s].second].first;
+    f.frame = va[common[s].first].frame;
     bool good = true;
     for (int k = 0; k < nm && good; ++k) {
-      const Eigen::Vector2d& ua = obs.obs[common[s].first + k].uv;
-      const Eigen::Vector2d& ub = obs.obs[common[s].second + k].uv;
+      const Eigen::Vector2d& ua = obs.obs[first_a + k].uv;
+      const Eigen::Vector2d& ub = obs.obs[first_b + k].uv;
       const auto xa = ca.CamFromImg(ua), xb = cb.CamFromImg(ub);
       good = xa && xb;
       if (!good) break;
@@ -270,20 +310,27 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
 
   // 5. pairwise bundle adjustment
   PoseBlock pose_b(Rigid3d(unit.rotation, unit.translation * scale));
-  std::vector<std::array<double, 6>> wand_blocks;
   std::vector<int> used;  // index into tri
-  for (size_t i = 0; i < tri.size(); ++i) {
-    if (rel[i] > tol) continue;
-    const Eigen::Vector3d A = pts[i][0] * scale;
-    const Eigen::Vector3d d = (pts[i][nm - 1] - pts[i][0]).normalized();
-    wand_blocks.push_back({A.x(), A.y(), A.z(), d.x(), d.y(), d.z()});
-    used.push_back(static_cast<int>(i));
-  }
+  for (size_t i = 0; i < tri.size(); ++i)
+    if (!(rel[i] > tol)) used.push_back(static_cast<int>(i));
   out->num_used_frames = static_cast<int>(used.size());
   if (out->num_used_frames < opt.min_used_frames) {
     out->why = std::to_string(used.size()) + " frames pass the wand-length check (need " +
                std::to_string(opt.min_used_frames) + ")";
     return false;
+  }
+  if (ba_max_frames > 0 && static_cast<int>(used.size()) > ba_max_frames) {
+    // the BA on the ba_max_frames most preferred (most spread) of them
+    std::nth_element(used.begin(), used.begin() + ba_max_frames, used.end(),
+                     [&](int i, int j) { return tri[i].priority < tri[j].priority; });
+    used.resize(ba_max_frames);
+    std::sort(used.begin(), used.end());
+  }
+  std::vector<std::array<double, 6>> wand_blocks;
+  for (int i : used) {
+    const Eigen::Vector3d A = pts[i][0] * scale;
+    const Eigen::Vector3d d = (pts[i][nm - 1] - pts[i][0]).normalized();
+    wand_blocks.push_back({A.x(), A.y(), A.z(), d.x(), d.y(), d.z()});
   }
 
   ceres::Problem::Options po;
@@ -368,6 +415,10 @@ bool CalibratePair(const std::vector<Camera>& cameras, const WandObservations& o
   return CalibratePairIndexed(cameras, obs, views[a], views[b], a, b, wand, opt, out);
 }
 
+bool IsSkippedPair(const PairCalibration& p) {
+  return !p.ok && p.why.rfind(kSkippedPairWhy, 0) == 0;
+}
+
 std::vector<PairCalibration> CalibrateAllPairs(const std::vector<Camera>& cameras,
                                                const WandObservations& obs, const WandSpec& wand,
                                                const PairwiseOptions& opt) {
@@ -376,19 +427,96 @@ std::vector<PairCalibration> CalibrateAllPairs(const std::vector<Camera>& camera
   std::vector<std::pair<int, int>> pairs;
   for (int a = 0; a < m; ++a)
     for (int b = a + 1; b < m; ++b) pairs.push_back({a, b});
-  std::vector<PairCalibration> out(pairs.size());
-  std::atomic<size_t> next{0};
-  auto worker = [&]() {
-    for (size_t i = next++; i < pairs.size(); i = next++) {
-      const int a = pairs[i].first, b = pairs[i].second;
-      CalibratePairIndexed(cameras, obs, views[a], views[b], a, b, wand, opt, &out[i]);
-    }
+  const size_t np = pairs.size();
+  std::vector<PairCalibration> out(np);
+  // runs job(i) for every i in `todo` on opt.num_threads threads
+  auto parallel = [&](const std::vector<size_t>& todo, const auto& job) {
+    std::atomic<size_t> next{0};
+    auto worker = [&]() {
+      for (size_t i = next++; i < todo.size(); i = next++) job(todo[i]);
+    };
+    const int nt = std::max(1, std::min<int>(opt.num_threads, static_cast<int>(todo.size())));
+    std::vector<std::thread> threads;
+    for (int t = 1; t < nt; ++t) threads.emplace_back(worker);
+    worker();
+    for (auto& t : threads) t.join();
   };
-  const int nt = std::max(1, std::min<int>(opt.num_threads, static_cast<int>(pairs.size())));
-  std::vector<std::thread> threads;
-  for (int t = 1; t < nt; ++t) threads.emplace_back(worker);
-  worker();
-  for (auto& t : threads) t.join();
+  auto calibrate = [&](size_t i) {
+    const int a = pairs[i].first, b = pairs[i].second;
+    CalibratePairIndexed(cameras, obs, views[a], views[b], a, b, wand, opt, &out[i]);
+  };
+  std::vector<size_t> all(np);
+  for (size_t i = 0; i < np; ++i) all[i] = i;
+  const int K = opt.max_partners_per_camera;
+  if (K <= 0 || m - 1 <= K) {
+    parallel(all, calibrate);
+    return out;
+  }
+
+  // ---- partner limit: common frames of every pair, the top K per camera
+  std::vector<int> common(np, 0);
+  parallel(all, [&](size_t i) {
+    common[i] = CountCommonFrames(views[pairs[i].first], views[pairs[i].second]);
+  });
+  auto pair_index = [m](int a, int b) {  // a < b, row-major
+    return static_cast<size_t>(a) * (2 * m - a - 1) / 2 + (b - a - 1);
+  };
+  auto more_common = [&](size_t i, size_t j) {
+    return common[i] != common[j] ? common[i] > common[j] : i < j;
+  };
+  std::vector<char> wanted(np, 0);
+  for (int c = 0; c < m; ++c) {
+    std::vector<size_t> mine;
+    for (int o = 0; o < m; ++o)
+      if (o != c) mine.push_back(pair_index(std::min(c, o), std::max(c, o)));
+    const size_t top = std::min<size_t>(K, mine.size());
+    std::partial_sort(mine.begin(), mine.begin() + top, mine.end(), more_common);
+    for (size_t r = 0; r < top; ++r) wanted[mine[r]] = 1;
+  }
+  std::vector<size_t> first, skipped;
+  for (size_t i = 0; i < np; ++i) {
+    // pairs below min_common_frames are "tried": they fail at once with their count
+    if (wanted[i] || common[i] < opt.min_common_frames) {
+      first.push_back(i);
+    } else {
+      skipped.push_back(i);
+      PairCalibration& p = out[i];
+      p = PairCalibration();
+      p.cam_a = pairs[i].first;
+      p.cam_b = pairs[i].second;
+      p.num_common_frames = common[i];
+      p.why = std::string(kSkippedPairWhy) + "not among the " + std::to_string(K) +
+              " pairs with most common frames of camera " + std::to_string(p.cam_a) + " or " +
+              std::to_string(p.cam_b);
+    }
+  }
+  parallel(first, calibrate);
+
+  // ---- connectivity: skipped pairs that join components of the ok pairs
+  std::sort(skipped.begin(), skipped.end(), more_common);
+  std::vector<char> tried(np, 0);
+  for (;;) {
+    std::vector<int> parent(m);
+    for (int c = 0; c < m; ++c) parent[c] = c;
+    auto find = [&](int c) {
+      while (parent[c] != c) c = parent[c] = parent[parent[c]];  // path halving
+      return c;
+    };
+    for (size_t i = 0; i < np; ++i)
+      if (out[i].ok) parent[find(pairs[i].first)] = find(pairs[i].second);
+    // one spanning choice (Kruskal on the common frames) per round
+    std::vector<size_t> batch;
+    for (size_t i : skipped) {
+      if (tried[i]) continue;
+      const int ra = find(pairs[i].first), rb = find(pairs[i].second);
+      if (ra == rb) continue;
+      parent[ra] = rb;
+      batch.push_back(i);
+    }
+    if (batch.empty()) break;
+    for (size_t i : batch) tried[i] = 1;
+    parallel(batch, calibrate);
+  }
   return out;
 }
 

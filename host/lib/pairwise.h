@@ -11,9 +11,27 @@
 //      robust sigmas of the lengths when the data are noisier than that)
 //   5. pairwise bundle adjustment in Ceres: camera a fixed at the identity,
 //      camera b's pose free (6 dof), each wand frame a point and a unit
-//      direction (5 dof, eq. 11); DENSE_SCHUR, a few iterations
+//      direction (5 dof, eq. 11); DENSE_SCHUR, a few iterations; on at most
+//      ba_max_frames (100) of the frames kept, the first chosen by k-means++
+//      (the most spread): it only initialises the global BA, and its cost
+//      (autodiff Jacobians) dominated the stage
 //   6. rms_px = RMS of the 2-D reprojection distances over every observation
 //      in the BA; not ok when it exceeds max_rms_px.
+//
+// Speed on large networks (CalibrateAllPairs):
+//   - the k-means++ seeding runs on a seeded uniformly random pre-sample of
+//     at most 20 * max_frames common frames (point_selection.h,
+//     PointSelectionOptions::max_candidates_per_k), so a pair with 40 000
+//     common frames costs about as much as one with 6 000;
+//   - partner limit: a pair is calibrated only when it is among the
+//     max_partners_per_camera (12) pairs with most common full-wand frames of
+//     either of its cameras; the others come back not ok with why =
+//     "skipped: not among the 12 pairs with most common frames of camera 3
+//     or 17" (IsSkippedPair()). Networks of up to 13 cameras calibrate every
+//     pair. The vision graph is never disconnected by it: while the ok pairs
+//     leave the cameras that share >= min_common_frames with someone in more
+//     than one component, skipped pairs that join two components are
+//     calibrated too (most common frames first), until connected or none left.
 //
 // A 2-marker wand (WandObservations::labels_ambiguous): A and B are not
 // matched between the views of a frame, so every frame enters the RANSAC
@@ -42,26 +60,40 @@ struct PairwiseOptions {
   int min_common_frames = 30;  // fewer common full-wand frames: no calibration (INF edge)
   int max_frames = 300;        // frames used for RANSAC and BA (the selected subset)
   PairSelection selection = PairSelection::kKMeansPP;  // how the subset is chosen
-  uint64_t seed = 1;                                   // RANSAC and selection seed (reproducible)
-  double pixel_sigma = 1.0;      // assumed pixel noise (px), sets the RANSAC threshold
-  double ransac_sigmas = 5.0;    // RANSAC threshold in sigmas (tangent Sampson error)
-  int ransac_max_trials = 2000;  // RANSAC trial cap
+  int kmeans_candidates_per_k = 20;  // k-means++ pre-sample: <= this * max_frames (<= 0: all)
+  uint64_t seed = 1;                 // RANSAC and selection seed (reproducible)
+  double pixel_sigma = 1.0;          // assumed pixel noise (px), sets the RANSAC threshold
+  double ransac_sigmas = 5.0;        // RANSAC threshold in sigmas (tangent Sampson error)
+  int ransac_max_trials = 2000;      // RANSAC trial cap
   double length_tol = 0.01;     // frames whose scaled wand length is off by more (fraction) dropped
   int min_used_frames = 15;     // fewer frames left after RANSAC / length checks: not ok
+  int ba_max_frames = 100;      // pairwise BA on at most this many of them (<= 0 or kAll:
+                                // all), the first in k-means++ order (the most spread)
   int ba_max_iterations = 15;   // pairwise BA iteration cap (it only initialises the global BA)
   double ba_tolerance = 1e-10;  // Ceres function / gradient / parameter tolerance
   double max_rms_px = 5.0;      // larger RMS after BA: not ok ("insane error")
   int num_threads = 2;          // CalibrateAllPairs: pairs solved in parallel
+  int max_partners_per_camera = 12;  // CalibrateAllPairs: top pairs by common frames per camera
+                                     // calibrated (<= 0: every pair); connectivity kept
 };
+
+// Prefix of PairCalibration::why for a pair CalibrateAllPairs did not try
+// (the partner limit).
+inline constexpr const char* kSkippedPairWhy = "skipped: ";
 
 // Calibrates the pair (a, b), a < b or not (b_from_a either way). Returns
 // out->ok; out->why says why not.
 bool CalibratePair(const std::vector<Camera>& cameras, const WandObservations& obs, int a, int b,
                    const WandSpec& wand, const PairwiseOptions& opt, PairCalibration* out);
 
-// Every pair a < b, in row-major order (0-1, 0-2, ..., 1-2, ...), ok or not.
+// Every pair a < b, in row-major order (0-1, 0-2, ..., 1-2, ...), ok or not;
+// num_common_frames is set for every pair, also the skipped ones.
 std::vector<PairCalibration> CalibrateAllPairs(const std::vector<Camera>& cameras,
                                                const WandObservations& obs, const WandSpec& wand,
                                                const PairwiseOptions& opt);
+
+// True when CalibrateAllPairs skipped the pair (partner limit): not a
+// failure, the pair was simply not needed (no retry with another method).
+bool IsSkippedPair(const PairCalibration& p);
 
 }  // namespace vsn

@@ -44,7 +44,12 @@ inline int RansacNumTrials(double w, int s, double confidence, int min_trials, i
   const double p = std::pow(w, s);
   if (p >= 1.0) return min_trials;
   if (p <= 0.0) return max_trials;
-  const double n = std::log(1.0 - confidence) / std::log(1.0 - p);
+  // log1p: for a tiny p (few inliers, w^s ~ 1e-21), log(1 - p) rounds to 0
+  // and the bound came out -inf, i.e. min_trials: RANSAC stopped after 20
+  // samples on its first poor model
+  const double log_miss = std::log1p(-p);
+  if (!(log_miss < 0)) return max_trials;
+  const double n = std::log(1.0 - confidence) / log_miss;
   if (!(n < max_trials)) return max_trials;
   return std::max(min_trials, static_cast<int>(std::ceil(n)));
 }
