@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
     scenes.emplace_back(argv[i], std::move(ds));
   }
   if (scenes.empty()) {
-    for (const char* spec : {"paper8,seed=1", "random:cameras=24,frames=20000,seed=3"}) {
+    for (const char* spec : {"paper8:seed=1", "random:cameras=24,frames=20000,seed=3"}) {
       vsn::sim::Scene s;
       vsn::sim::SimResult r;
       if (!vsn::sim::PresetScene(spec, &s, &err) || !vsn::sim::Simulate(s, &r, &err)) {
