@@ -709,8 +709,10 @@ bool Calibrate(const Dataset& ds, const CalibrateOptions& opt, CalibrationResult
     PairInitOptions po;
     po.min_common_frames = opt.pair_min_common_frames;
     po.seed = opt.seed;
+    // (Pairs the partner limit skipped are not failures: not retried.)
     for (const PairCalibration& p : pairs)
-      if (!p.ok) po.only.emplace_back(std::min(p.cam_a, p.cam_b), std::max(p.cam_a, p.cam_b));
+      if (!p.ok && !IsSkippedPair(p))
+        po.only.emplace_back(std::min(p.cam_a, p.cam_b), std::max(p.cam_a, p.cam_b));
     if (pairs.empty() || !po.only.empty()) {
       const std::vector<PairCalibration> extra = InitialPairs(ds, views, po);
       if (pairs.empty()) {
