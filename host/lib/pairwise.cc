@@ -441,14 +441,22 @@ std::vector<PairCalibration> CalibrateAllPairs(const std::vector<Camera>& camera
     worker();
     for (auto& t : threads) t.join();
   };
+  const int K = opt.max_partners_per_camera;
+  const bool large = K > 0 && m - 1 > K;
+  // Large networks (the partner limit applies): many pairs, each camera
+  // chained through several, so a smaller pairwise BA.
+  PairwiseOptions popt = opt;
+  if (large && opt.ba_max_frames_large > 0)
+    popt.ba_max_frames = opt.ba_max_frames > 0
+                             ? std::min(opt.ba_max_frames, opt.ba_max_frames_large)
+                             : opt.ba_max_frames_large;
   auto calibrate = [&](size_t i) {
     const int a = pairs[i].first, b = pairs[i].second;
-    CalibratePairIndexed(cameras, obs, views[a], views[b], a, b, wand, opt, &out[i]);
+    CalibratePairIndexed(cameras, obs, views[a], views[b], a, b, wand, popt, &out[i]);
   };
   std::vector<size_t> all(np);
   for (size_t i = 0; i < np; ++i) all[i] = i;
-  const int K = opt.max_partners_per_camera;
-  if (K <= 0 || m - 1 <= K) {
+  if (!large) {
     parallel(all, calibrate);
     return out;
   }

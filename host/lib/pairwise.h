@@ -12,7 +12,8 @@
 //   5. pairwise bundle adjustment in Ceres: camera a fixed at the identity,
 //      camera b's pose free (6 dof), each wand frame a point and a unit
 //      direction (5 dof, eq. 11); DENSE_SCHUR, a few iterations; on at most
-//      ba_max_frames (100) of the frames kept, the first chosen by k-means++
+//      ba_max_frames (300; 100 on large networks: ba_max_frames_large) of
+//      the frames kept, the first chosen by k-means++
 //      (the most spread): it only initialises the global BA, and its cost
 //      (autodiff Jacobians) dominated the stage
 //   6. rms_px = RMS of the 2-D reprojection distances over every observation
@@ -65,14 +66,17 @@ struct PairwiseOptions {
   double pixel_sigma = 1.0;          // assumed pixel noise (px), sets the RANSAC threshold
   double ransac_sigmas = 5.0;        // RANSAC threshold in sigmas (tangent Sampson error)
   int ransac_max_trials = 2000;      // RANSAC trial cap
-  double length_tol = 0.01;     // frames whose scaled wand length is off by more (fraction) dropped
-  int min_used_frames = 15;     // fewer frames left after RANSAC / length checks: not ok
-  int ba_max_frames = 100;      // pairwise BA on at most this many of them (<= 0 or kAll:
-                                // all), the first in k-means++ order (the most spread)
-  int ba_max_iterations = 15;   // pairwise BA iteration cap (it only initialises the global BA)
-  double ba_tolerance = 1e-10;  // Ceres function / gradient / parameter tolerance
-  double max_rms_px = 5.0;      // larger RMS after BA: not ok ("insane error")
-  int num_threads = 2;          // CalibrateAllPairs: pairs solved in parallel
+  double length_tol = 0.01;  // frames whose scaled wand length is off by more (fraction) dropped
+  int min_used_frames = 15;  // fewer frames left after RANSAC / length checks: not ok
+  int ba_max_frames = 300;   // pairwise BA on at most this many of them (<= 0 or kAll:
+                             // all), the first in k-means++ order (the most spread)
+  int ba_max_frames_large = 100;  // ... at most this many when the partner limit applies
+                                  // (> max_partners_per_camera + 1 cameras); 100 for paper8 at
+                                  // sigma 2 px (seed 2) gave 14.5 mm RMS instead of 3.6 mm
+  int ba_max_iterations = 15;     // pairwise BA iteration cap (it only initialises the global BA)
+  double ba_tolerance = 1e-10;    // Ceres function / gradient / parameter tolerance
+  double max_rms_px = 5.0;        // larger RMS after BA: not ok ("insane error")
+  int num_threads = 2;            // CalibrateAllPairs: pairs solved in parallel
   int max_partners_per_camera = 12;  // CalibrateAllPairs: top pairs by common frames per camera
                                      // calibrated (<= 0: every pair); connectivity kept
 };
