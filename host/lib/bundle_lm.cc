@@ -8,7 +8,6 @@
 #include <memory>
 #include <thread>
 
-#include <ceres/jet.h>
 #include <ceres/loss_function.h>
 
 #include <Eigen/Cholesky>
@@ -57,22 +56,6 @@ Mat32 TangentBasis(const Eigen::Vector3d& d) {
   B.col(0) = b1;
   B.col(1) = d.cross(b1);
   return B;
-}
-
-// The projection and its 2x3 Jacobian in the camera-frame point.
-template <typename Model>
-bool ProjectJacobian(const double* intrinsics, const Eigen::Vector3d& x, Eigen::Vector2d* uv,
-                     Eigen::Matrix<double, 2, 3>* J) {
-  using Jet = ceres::Jet<double, 3>;
-  Jet p[3], in[Model::kNumParams], out[2];
-  for (int i = 0; i < 3; ++i) p[i] = Jet(x[i], i);
-  for (int i = 0; i < Model::kNumParams; ++i) in[i] = Jet(intrinsics[i]);
-  if (!Model::ImgFromCam(in, p, out)) return false;
-  for (int r = 0; r < 2; ++r) {
-    (*uv)[r] = out[r].a;
-    J->row(r) = out[r].v.transpose();
-  }
-  return uv->allFinite() && J->allFinite();
 }
 
 template <typename Model>
@@ -386,7 +369,7 @@ class WandLM {
             const Eigen::Vector3d Xr = R * (P_[f] + o.offset * d_[f]);
             Eigen::Vector2d uv;
             Eigen::Matrix<double, 2, 3> Jp;
-            if (!ProjectJacobian<Model>(cam.params.data(), Xr + t, &uv, &Jp)) {
+            if (!ImgFromCamJacobian<Model>(cam.params.data(), Xr + t, &uv, &Jp)) {
               a->ok = false;
               return 0;
             }

@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-#include <ceres/jet.h>
 #include <opencv2/core.hpp>
 
 #include "host/lib/io_util.h"
@@ -33,17 +32,7 @@ bool Camera::ImgFromCam(const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv) const
 bool Camera::ImgFromCam(const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv,
                         Eigen::Matrix<double, 2, 3>* d_uv_d_p) const {
   return VisitCameraModel(model, [&](auto m) {
-    using Model = decltype(m);
-    using Jet = ceres::Jet<double, 3>;
-    Jet p[3], in[Model::kNumParams], out[2];
-    for (int i = 0; i < 3; ++i) p[i] = Jet(p_cam[i], i);
-    for (int i = 0; i < Model::kNumParams; ++i) in[i] = Jet(params[i]);
-    if (!Model::ImgFromCam(in, p, out)) return false;
-    for (int r = 0; r < 2; ++r) {
-      (*uv)[r] = out[r].a;
-      d_uv_d_p->row(r) = out[r].v.transpose();
-    }
-    return true;
+    return ImgFromCamJacobian<decltype(m)>(params.data(), p_cam, uv, d_uv_d_p);
   });
 }
 

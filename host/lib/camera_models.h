@@ -11,6 +11,8 @@
 
 #include <Eigen/Core>
 
+#include <ceres/jet.h>
+
 namespace vsn {
 
 // Kannala-Brandt generic model, exactly OpenCV's `fisheye`:
@@ -164,6 +166,24 @@ inline Eigen::Matrix<double, 9, 1> FisheyeToPaper(const Eigen::Matrix<double, 8,
   const double k1 = paper_k1;
   p << k1, f[4] * k1, f[0] / k1, f[1] / k1, f[2], f[3], f[5] * k1, f[6] * k1, f[7] * k1;
   return p;
+}
+
+// A model's projection and its 2x3 Jacobian d(uv)/d(p_cam), by automatic
+// differentiation (3-dimensional jets) through Model::ImgFromCam. False when
+// the model rejects the point or the result is not finite.
+template <typename Model>
+bool ImgFromCamJacobian(const double* params, const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv,
+                        Eigen::Matrix<double, 2, 3>* d_uv_d_p) {
+  using Jet = ceres::Jet<double, 3>;
+  Jet p[3], in[Model::kNumParams], out[2];
+  for (int i = 0; i < 3; ++i) p[i] = Jet(p_cam[i], i);
+  for (int i = 0; i < Model::kNumParams; ++i) in[i] = Jet(params[i]);
+  if (!Model::ImgFromCam(in, p, out)) return false;
+  for (int r = 0; r < 2; ++r) {
+    (*uv)[r] = out[r].a;
+    d_uv_d_p->row(r) = out[r].v.transpose();
+  }
+  return uv->allFinite() && d_uv_d_p->allFinite();
 }
 
 }  // namespace vsn

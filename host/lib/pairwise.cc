@@ -55,18 +55,25 @@ std::vector<std::vector<FullView>> IndexFullViews(const WandObservations& obs, i
   return views;
 }
 
-// Frames in both camera's full views (merge of the two sorted lists).
-int CountCommonFrames(const std::vector<FullView>& va, const std::vector<FullView>& vb) {
-  int n = 0;
+// fn(i, j) for every frame in both cameras' full views, va[i] and vb[j]
+// (merge of the two lists, sorted by frame).
+template <typename Fn>
+void ForEachCommonFrame(const std::vector<FullView>& va, const std::vector<FullView>& vb, Fn&& fn) {
   for (size_t i = 0, j = 0; i < va.size() && j < vb.size();) {
     if (va[i].frame < vb[j].frame) {
       ++i;
     } else if (vb[j].frame < va[i].frame) {
       ++j;
     } else {
-      ++n, ++i, ++j;
+      fn(i, j);
+      ++i, ++j;
     }
   }
+}
+
+int CountCommonFrames(const std::vector<FullView>& va, const std::vector<FullView>& vb) {
+  int n = 0;
+  ForEachCommonFrame(va, vb, [&](size_t, size_t) { ++n; });
   return n;
 }
 
@@ -163,16 +170,9 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
 
   // 1. common full-wand frames
   std::vector<std::pair<int, int>> common;  // (index in va, index in vb)
-  for (size_t i = 0, j = 0; i < va.size() && j < vb.size();) {
-    if (va[i].frame < vb[j].frame) {
-      ++i;
-    } else if (vb[j].frame < va[i].frame) {
-      ++j;
-    } else {
-      common.push_back({static_cast<int>(i), static_cast<int>(j)});
-      ++i, ++j;
-    }
-  }
+  ForEachCommonFrame(va, vb, [&](size_t i, size_t j) {
+    common.push_back({static_cast<int>(i), static_cast<int>(j)});
+  });
   out->num_common_frames = static_cast<int>(common.size());
   if (out->num_common_frames < opt.min_common_frames) {
     out->why = std::to_string(out->num_common_frames) + " common frames (need " +

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <random>
 #include <string>
@@ -91,6 +92,24 @@ inline std::vector<vsn::PairCalibration> TruthPairs(const vsn::sim::SimResult& s
     }
   }
   return pairs;
+}
+
+// The back half of the calibration (CalibrateFromPairs) on simulator scene
+// `spec` with truth-labelled full views and truth pairs perturbed by
+// (rot_deg, trans_m). False (with a message) when any step fails.
+inline bool CalibrateFromTruth(const std::string& spec, double rot_deg, double trans_m,
+                               const vsn::CalibrateOptions& opt, vsn::sim::SimResult* sim,
+                               vsn::CalibrationResult* r) {
+  vsn::sim::Scene scene;
+  if (!Sim(spec, &scene, sim)) return false;
+  const auto views = TruthFullViews(*sim);
+  const auto pairs = TruthPairs(*sim, views, rot_deg, trans_m);
+  std::string err;
+  if (!vsn::CalibrateFromPairs(sim->dataset, views, pairs, opt, r, &err)) {
+    std::fprintf(stderr, "calibrate %s: %s\n", spec.c_str(), err.c_str());
+    return false;
+  }
+  return true;
 }
 
 // Centre of camera c in the reference camera's frame, estimated and true.

@@ -20,15 +20,9 @@ namespace {
 // moved off the optimum. exact: the observations replaced by the
 // projections at the calibrated state first (a known optimum of cost 0).
 vsn::BundleState PerturbedState(const std::string& spec, uint64_t seed, bool exact = false) {
-  vsn::sim::Scene scene;
   vsn::sim::SimResult sim;
-  assert_true(calibtest::Sim(spec, &scene, &sim));
-  const auto views = calibtest::TruthFullViews(sim);
-  const auto pairs = calibtest::TruthPairs(sim, views, 0.5, 0.01);
-  vsn::CalibrateOptions opt;
   vsn::CalibrationResult r;
-  std::string err;
-  assert_true(vsn::CalibrateFromPairs(sim.dataset, views, pairs, opt, &r, &err));
+  assert_true(calibtest::CalibrateFromTruth(spec, 0.5, 0.01, vsn::CalibrateOptions(), &sim, &r));
   assert_true(r.all_calibrated);
   vsn::BundleState st = r.state;
   if (exact) {

@@ -102,17 +102,11 @@ void test_crb_efficiency(void **) {
   const int trials = 5;
   const double sigma = 0.5;
   for (int trial = 0; trial < trials; ++trial) {
-    vsn::sim::Scene scene;
     vsn::sim::SimResult sim;
     const std::string spec =
         "ring:cameras=5,frames=400,clean=1,noise=0.5,seed=" + std::to_string(10 + trial);
-    assert_true(calibtest::Sim(spec, &scene, &sim));
-    const auto views = calibtest::TruthFullViews(sim);
-    const auto pairs = calibtest::TruthPairs(sim, views, 1.0, 0.02);
-    vsn::CalibrateOptions opt;
     vsn::CalibrationResult r;
-    std::string err;
-    assert_true(vsn::CalibrateFromPairs(sim.dataset, views, pairs, opt, &r, &err));
+    assert_true(calibtest::CalibrateFromTruth(spec, 1.0, 0.02, vsn::CalibrateOptions(), &sim, &r));
     assert_true(r.all_calibrated);
     // The bound for the observations the estimator used, at the truth.
     std::vector<vsn::MarkerObservation> used;
@@ -126,6 +120,7 @@ void test_crb_efficiency(void **) {
       markers.push_back(sim.truth.wand_markers[i]);
     }
     vsn::CrbResult crb;
+    std::string err;
     assert_true(vsn::ComputeCrb(sim.dataset.cameras, sim.truth.cam_from_world, 0, sim.dataset.wand,
                                 frames, markers, used, sigma, &crb, &err));
     const auto e = calibtest::CentreErrorsInRef(r, sim);
