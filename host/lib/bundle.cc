@@ -117,6 +117,29 @@ struct WandMarkerFree {
   double offset_;
 };
 
+// The prior of refine_intrinsics: residual_i = w_i (theta_i - theta0_i) with
+// w_i = prior_sigma_px / std_i, so that it adds to the pixel residuals as
+// sigma^2 times the prior's negative log-likelihood.
+template <int N>
+struct IntrinsicsPrior {
+  IntrinsicsPrior(const std::vector<double>& theta0, const std::vector<double>& weight) {
+    for (int i = 0; i < N; ++i) theta0_[i] = theta0[i], weight_[i] = weight[i];
+  }
+  template <typename T>
+  bool operator()(const T* theta, T* residuals) const {
+    for (int i = 0; i < N; ++i) residuals[i] = T(weight_[i]) * (theta[i] - T(theta0_[i]));
+    return true;
+  }
+  static ceres::CostFunction* Create(const std::vector<double>& theta0,
+                                     const std::vector<double>& weight) {
+    return new ceres::AutoDiffCostFunction<IntrinsicsPrior, N, N>(
+        new IntrinsicsPrior(theta0, weight));
+  }
+
+ private:
+  double theta0_[N], weight_[N];
+};
+
 using WandManifold = ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::SphereManifold<3>>;
 
 ceres::LossFunction* MakeLoss(const BundleOptions& options) {
@@ -219,6 +242,23 @@ void BuildBundleProblem(const BundleState& state, const BundleOptions& options,
   }
   for (size_t f = 0; f < state.frames.size(); ++f) {
     if (frame_used[f]) problem->SetManifold(blocks->wand[f].data(), new WandManifold());
+  }
+  if (options.refine_intrinsics) {
+    for (size_t c = 0; c < state.cameras.size(); ++c) {
+      if (!camera_used[c]) continue;
+      const Camera& cam = state.cameras[c];
+      std::vector<double> w(cam.params.size());
+      for (size_t i = 0; i < w.size(); ++i) {
+        const double sd = i < 2   ? options.prior_focal * std::abs(cam.params[i])
+                          : i < 4 ? options.prior_center_px
+                                  : options.prior_distortion;
+        w[i] = options.prior_sigma_px / std::max(sd, 1e-12);
+      }
+      ceres::CostFunction* prior = VisitCameraModel(cam.model, [&](auto model) {
+        return IntrinsicsPrior<decltype(model)::kNumParams>::Create(cam.params, w);
+      });
+      problem->AddResidualBlock(prior, nullptr, blocks->intrinsics[c].data());
+    }
   }
   for (size_t c = 0; c < state.cameras.size(); ++c) {
     if (!camera_used[c]) continue;

@@ -82,7 +82,12 @@ enum class LossKind { kSquared, kHuber, kCauchy };
 struct BundleOptions {
   LossKind loss = LossKind::kSquared;  // robust loss on the 2-D residual
   double loss_scale_px = 2.0;          // the robust loss's scale (px)
-  bool refine_intrinsics = false;      // free every camera's intrinsics too
+  bool refine_intrinsics = false;      // free every camera's intrinsics too, with a Gaussian
+                                       // prior at their given values (MAP; the terms below)
+  double prior_sigma_px = 1.0;         // pixel sigma the prior's weights are scaled by
+  double prior_focal = 0.02;           // prior std of fx, fy (fraction of the given value)
+  double prior_center_px = 10.0;       // ... of cx, cy (px)
+  double prior_distortion = 0.1;       // ... of each distortion coefficient (absolute)
   int max_iterations = 100;            // Levenberg-Marquardt iterations
   double function_tolerance = 1e-14;   // Ceres's relative cost change to stop
   double gradient_tolerance = 1e-14;   // Ceres's max-norm of the gradient

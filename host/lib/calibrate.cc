@@ -535,6 +535,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     BundleOptions fo;
     fo.loss = LossKind::kSquared;
     fo.refine_intrinsics = opt.refine_intrinsics;
+    fo.prior_sigma_px = std::max(sigma, 0.05);
     fo.max_iterations = opt.final_max_iterations;
     fo.function_tolerance = fo.gradient_tolerance = fo.parameter_tolerance = opt.final_tolerance;
     fo.num_threads = opt.num_threads;

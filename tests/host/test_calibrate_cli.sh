@@ -32,6 +32,53 @@ check "evaluate: relative centres within 50 mm" "[ $? -eq 0 ]"
 "$BIN/vsncal" crb "$T/ds" --sigma 0.3 >"$T/crb.txt" 2>&1
 check "crb runs" "[ $? -eq 0 ] && grep -q 'Cramer-Rao' '$T/crb.txt'"
 
+# ---- --refine-intrinsics: a paper8 scene (1000 frames) with every camera's focal length
+# 0.5 % off and its principal point 3 px off; refining brings the reprojection RMS back to
+# that of the right intrinsics and the relative centres much closer to the truth ----
+"$BIN/vsnsim" --preset "paper8:frames=1000" --seed 7 --out "$T/p8" --quiet >/dev/null 2>&1
+"$BIN/vsncal" calibrate "$T/p8" -o "$T/p8.yaml" --quiet >/dev/null 2>&1
+cp -r "$T/p8" "$T/dsi"
+for f in "$T"/dsi/cameras/cam*.yaml; do
+  awk -v f=0.005 -v d=3 '
+    /^camera_matrix:/ { inmat = 1 }
+    inmat && /data: \[/ { collecting = 1; buf = "" }
+    collecting {
+      buf = buf " " $0
+      if ($0 ~ /\]/) {
+        sub(/.*data: \[/, "", buf); sub(/\].*/, "", buf)
+        n = split(buf, v, ",")
+        v[1] *= (1 + f); v[5] *= (1 + f); v[3] += d; v[6] += d
+        line = "   data: [ "
+        for (i = 1; i <= n; i++) line = line sprintf("%.10e", v[i]) (i < n ? ", " : " ]")
+        print line
+        collecting = 0; inmat = 0
+      }
+      next
+    }
+    { print }' "$f" >"$f.new" && mv "$f.new" "$f"
+done
+rms_of() { grep -m1 '^reprojection_rms:' "$1" | awk '{print $2}'; }
+err_of() { "$BIN/vsncal" evaluate "$1" "$T/p8/truth" --in-reference 2>/dev/null | grep '^centre error' |
+  sed 's/.*RMS \([0-9.]*\) mm.*/\1/'; }
+"$BIN/vsncal" calibrate "$T/dsi" -o "$T/fixed.yaml" --quiet >/dev/null 2>&1
+"$BIN/vsncal" calibrate "$T/dsi" -o "$T/refined.yaml" --refine-intrinsics --quiet >/dev/null 2>&1
+check "--refine-intrinsics exits 0" "[ $? -eq 0 ] && [ -s '$T/refined.yaml' ]"
+r_clean=$(rms_of "$T/p8.yaml")
+r_fixed=$(rms_of "$T/fixed.yaml")
+r_ref=$(rms_of "$T/refined.yaml")
+e_fixed=$(err_of "$T/fixed.yaml")
+e_ref=$(err_of "$T/refined.yaml")
+echo "# wrong intrinsics: rms $r_fixed px, centres $e_fixed mm; refined: rms $r_ref px," \
+  "centres $e_ref mm; right intrinsics: rms $r_clean px"
+check "wrong intrinsics raise the reprojection RMS" \
+  "awk -v a='$r_fixed' -v b='$r_clean' 'BEGIN {exit !(a > 1.05 * b)}'"
+check "--refine-intrinsics brings it back (within 2 %)" \
+  "awk -v a='$r_ref' -v b='$r_clean' 'BEGIN {exit !(a < 1.02 * b)}'"
+check "--refine-intrinsics lowers the centre error (at least 3 times)" \
+  "awk -v a='$e_ref' -v b='$e_fixed' 'BEGIN {exit !(3 * a < b)}'"
+check "refined intrinsics are written" \
+  "! cmp -s <(sed -n '/^cam1:/,/^cam2:/p' '$T/refined.yaml' | grep -A4 camera_matrix) <(sed -n '/^cam1:/,/^cam2:/p' '$T/fixed.yaml' | grep -A4 camera_matrix)"
+
 # ---- bad input: error names the file, exit non-zero, nothing written ----
 bad_case() {  # name, dataset dir, expected text in the error
   rm -f "$T/o.yaml"
