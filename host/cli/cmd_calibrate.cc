@@ -30,7 +30,7 @@ void Usage(FILE* out) {
                "  -o, --output FILE      calibration.yaml to write (required)\n"
                "  --ref N                reference camera (default 0)\n"
                "  --refine-intrinsics    also refine focal length, principal point, distortion\n"
-               "  --threads N            Ceres threads (default 2)\n"
+               "  --threads N            threads of the pairwise stage and the BA (default 2)\n"
                "  --no-partial           do not use partially seen wands\n"
                "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
                "  --ceres-ba             global BA by Ceres (SPARSE_SCHUR) instead of vsn's LM\n"

@@ -59,7 +59,7 @@ struct CalibrateOptions {
   int final_max_iterations = 200;    // LM iterations of the final pass
   double robust_tolerance = 1e-8;    // Ceres function/gradient/parameter tolerance, robust passes
   double final_tolerance = 1e-10;    // ... of the final pass (noise-free data still reach ~4e-8 px)
-  int num_threads = 2;               // Ceres threads
+  int num_threads = 2;               // threads of the pairwise stage and the BA
   bool sparse_schur = true;          // Ceres BA: SPARSE_SCHUR, else DENSE_SCHUR
   bool ceres_ba = false;             // global BA by Ceres also with fixed intrinsics (baseline)
   bool compute_covariance = true;    // position_std from the final problem's covariance
