@@ -122,12 +122,12 @@ struct WandMarkerFree {
 // sigma^2 times the prior's negative log-likelihood.
 template <int N>
 struct IntrinsicsPrior {
-  IntrinsicsPrior(const std::vector<double>& theta0, const std::vector<double>& weight) {
-    for (int i = 0; i < N; ++i) theta0_[i] = theta0[i], weight_[i] = weight[i];
-  }
+  IntrinsicsPrior(const std::vector<double>& theta0, const std::vector<double>& weight)
+      : theta0_(theta0), weight_(weight) {}
   template <typename T>
   bool operator()(const T* theta, T* residuals) const {
-    for (int i = 0; i < N; ++i) residuals[i] = T(weight_[i]) * (theta[i] - T(theta0_[i]));
+    for (size_t i = 0; i < theta0_.size(); ++i)
+      residuals[i] = T(weight_[i]) * (theta[i] - T(theta0_[i]));
     return true;
   }
   static ceres::CostFunction* Create(const std::vector<double>& theta0,
@@ -137,7 +137,7 @@ struct IntrinsicsPrior {
   }
 
  private:
-  double theta0_[N], weight_[N];
+  std::vector<double> theta0_, weight_;  // N each
 };
 
 using WandManifold = ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::SphereManifold<3>>;

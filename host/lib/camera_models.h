@@ -6,6 +6,7 @@
 // (0,0) is the centre of the top-left pixel.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <optional>
 
@@ -175,13 +176,20 @@ template <typename Model>
 bool ImgFromCamJacobian(const double* params, const Eigen::Vector3d& p_cam, Eigen::Vector2d* uv,
                         Eigen::Matrix<double, 2, 3>* d_uv_d_p) {
   using Jet = ceres::Jet<double, 3>;
-  Jet p[3], in[Model::kNumParams], out[2];
-  for (int i = 0; i < 3; ++i) p[i] = Jet(p_cam[i], i);
-  for (int i = 0; i < Model::kNumParams; ++i) in[i] = Jet(params[i]);
-  if (!Model::ImgFromCam(in, p, out)) return false;
+  constexpr int kN = Model::kNumParams;
+  Jet jp[3];
+  Jet jk[kN];
+  Jet juv[2];
+  for (int i = 0; i < 3; ++i) {
+    jp[i].a = p_cam[i];  // Jet() is zero: d/d(p_cam) is the unit vector i
+    jp[i].v[i] = 1.0;
+  }
+  for (int i = 0; i < kN; ++i) jk[i].a = params[i];
+  const bool ok = Model::ImgFromCam(jk, jp, juv);
+  if (!ok) return false;
   for (int r = 0; r < 2; ++r) {
-    (*uv)[r] = out[r].a;
-    d_uv_d_p->row(r) = out[r].v.transpose();
+    (*uv)[r] = juv[r].a;
+    d_uv_d_p->row(r) = juv[r].v.transpose();
   }
   return uv->allFinite() && d_uv_d_p->allFinite();
 }
