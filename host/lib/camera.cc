@@ -146,22 +146,26 @@ bool ParseCameraYaml(const std::string& text, const std::string& path, Camera* c
   }
 }
 
+void WriteCameraKeys(const Camera& camera, cv::FileStorage* fs) {
+  *fs << "image_width" << camera.width;
+  *fs << "image_height" << camera.height;
+  *fs << "distortion_model" << CameraModelName(camera.model);
+  cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+  K.at<double>(0, 0) = camera.params[0];
+  K.at<double>(1, 1) = camera.params[1];
+  K.at<double>(0, 2) = camera.params[2];
+  K.at<double>(1, 2) = camera.params[3];
+  *fs << "camera_matrix" << K;
+  cv::Mat d(static_cast<int>(camera.params.size()) - 4, 1, CV_64F);
+  for (int i = 0; i < d.rows; ++i) d.at<double>(i) = camera.params[4 + i];
+  *fs << "distortion_coefficients" << d;
+}
+
 bool WriteCameraFile(const std::string& path, const Camera& camera, std::string* error) {
   try {
     cv::FileStorage fs(
         ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    fs << "image_width" << camera.width;
-    fs << "image_height" << camera.height;
-    fs << "distortion_model" << CameraModelName(camera.model);
-    cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
-    K.at<double>(0, 0) = camera.params[0];
-    K.at<double>(1, 1) = camera.params[1];
-    K.at<double>(0, 2) = camera.params[2];
-    K.at<double>(1, 2) = camera.params[3];
-    fs << "camera_matrix" << K;
-    cv::Mat d(static_cast<int>(camera.params.size()) - 4, 1, CV_64F);
-    for (int i = 0; i < d.rows; ++i) d.at<double>(i) = camera.params[4 + i];
-    fs << "distortion_coefficients" << d;
+    WriteCameraKeys(camera, &fs);
     return AtomicWriteFile(path, fs.releaseAndGetString(), error);
   } catch (const std::exception& e) {
     if (error) *error = path + ": " + e.what();

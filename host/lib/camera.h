@@ -10,6 +10,10 @@
 
 #include "host/lib/camera_models.h"
 
+namespace cv {
+class FileStorage;
+}
+
 namespace vsn {
 
 enum class CameraModelId { kFisheye, kPlumbBob };
@@ -70,5 +74,10 @@ bool ParseCameraYaml(const std::string& text, const std::string& path, Camera* c
                      std::string* error);
 // Writes one (atomically: temporary file, then rename).
 bool WriteCameraFile(const std::string& path, const Camera& camera, std::string* error);
+// The interchange keys of a camera (image_width, image_height,
+// distortion_model, camera_matrix, distortion_coefficients) into an open
+// FileStorage: WriteCameraFile's content, shared by files that add their own
+// keys (the intrinsics calibration's). May throw cv::Exception.
+void WriteCameraKeys(const Camera& camera, cv::FileStorage* fs);
 
 }  // namespace vsn
