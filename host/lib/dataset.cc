@@ -21,12 +21,6 @@ std::vector<double> WandSpec::Offsets() const {
 
 namespace {
 
-void SortBlobs(std::vector<BlobObservation>* blobs) {
-  std::stable_sort(blobs->begin(), blobs->end(), [](const auto& a, const auto& b) {
-    return a.frame != b.frame ? a.frame < b.frame : a.camera < b.camera;
-  });
-}
-
 // Splits one CSV line on commas (no quoting: the format has only numbers).
 std::vector<std::string> SplitCsv(const std::string& line) {
   std::vector<std::string> out;
@@ -72,14 +66,21 @@ bool ReadBlobsCsv(const std::string& path, const std::vector<Camera>& cameras,
   return ParseBlobsCsv(text, path, cameras, blobs, error);
 }
 
-bool ParseBlobsCsv(const std::string& text, const std::string& path,
-                   const std::vector<Camera>& cameras, std::vector<BlobObservation>* blobs,
-                   std::string* error) {
+namespace {
+
+// One reader for the two observation CSVs (blobs.csv: frame,camera,u,v;
+// points.csv: point,camera,u,v): `key` names the first column; each row
+// gives (id, camera, uv), checked against the camera files.
+template <typename Row>
+bool ParseObservationCsv(const std::string& text, const std::string& path, const char* key,
+                         const std::vector<Camera>& cameras, std::vector<Row>* rows,
+                         int64_t Row::*id, std::string* error) {
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
-  int col_frame = -1, col_camera = -1, col_u = -1, col_v = -1;
-  blobs->clear();
+  bool have_header = false;
+  rows->clear();
+  const std::string header = std::string(key) + ",camera,u,v";
   auto fail = [&](const std::string& why) {
     if (error) *error = path + ":" + std::to_string(line_no) + ": " + why;
     return false;
@@ -88,22 +89,19 @@ bool ParseBlobsCsv(const std::string& text, const std::string& path,
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cols = SplitCsv(line);
-    if (col_frame < 0) {
-      for (size_t i = 0; i < cols.size(); ++i) {
-        if (cols[i] == "frame") col_frame = static_cast<int>(i);
-        if (cols[i] == "camera") col_camera = static_cast<int>(i);
-        if (cols[i] == "u") col_u = static_cast<int>(i);
-        if (cols[i] == "v") col_v = static_cast<int>(i);
-      }
-      if (col_frame != 0 || col_camera != 1 || col_u != 2 || col_v != 3)
-        return fail("header must start with frame,camera,u,v");
+    if (!have_header) {
+      if (cols.size() < 4 || cols[0] != key || cols[1] != "camera" || cols[2] != "u" ||
+          cols[3] != "v")
+        return fail("header must start with " + header);
+      have_header = true;
       continue;
     }
     if (cols.size() < 4)
-      return fail("expected frame,camera,u,v, found " + std::to_string(cols.size()) + " columns");
-    BlobObservation b;
+      return fail("expected " + header + ", found " + std::to_string(cols.size()) + " columns");
+    Row b;
     int64_t cam = 0;
-    if (!ParseInt64(cols[0], &b.frame) || b.frame < 0) return fail("frame must be an integer >= 0");
+    if (!ParseInt64(cols[0], &(b.*id)) || b.*id < 0)
+      return fail(std::string(key) + " must be an integer >= 0");
     if (!ParseInt64(cols[1], &cam)) return fail("camera must be an integer");
     if (cam < 0 || cam >= static_cast<int64_t>(cameras.size()))
       return fail("camera " + cols[1] + " has no camera file (cameras/cam" + cols[1] + ".yaml)");
@@ -115,14 +113,62 @@ bool ParseBlobsCsv(const std::string& text, const std::string& path,
       return fail("(" + cols[2] + ", " + cols[3] + ") is outside camera " + cols[1] + "'s " +
                   std::to_string(cameras[b.camera].width) + "x" +
                   std::to_string(cameras[b.camera].height) + " image");
-    blobs->push_back(b);
+    rows->push_back(b);
   }
-  if (col_frame < 0) {
+  if (!have_header) {
     line_no = 1;
-    return fail("empty file: header frame,camera,u,v expected");
+    return fail("empty file: header " + header + " expected");
   }
-  SortBlobs(blobs);
+  std::stable_sort(rows->begin(), rows->end(), [id](const Row& a, const Row& b) {
+    return a.*id != b.*id ? a.*id < b.*id : a.camera < b.camera;
+  });
   return true;
+}
+
+}  // namespace
+
+bool ParseBlobsCsv(const std::string& text, const std::string& path,
+                   const std::vector<Camera>& cameras, std::vector<BlobObservation>* blobs,
+                   std::string* error) {
+  return ParseObservationCsv(text, path, "frame", cameras, blobs, &BlobObservation::frame, error);
+}
+
+bool ReadPointsCsv(const std::string& path, const std::vector<Camera>& cameras,
+                   std::vector<UnpairedObservation>* points, std::string* error) {
+  std::string text;
+  if (!ReadWholeFile(path, &text, error)) return false;
+  return ParsePointsCsv(text, path, cameras, points, error);
+}
+
+bool ParsePointsCsv(const std::string& text, const std::string& path,
+                    const std::vector<Camera>& cameras, std::vector<UnpairedObservation>* points,
+                    std::string* error) {
+  if (!ParseObservationCsv(text, path, "point", cameras, points, &UnpairedObservation::point, error))
+    return false;
+  for (size_t i = 1; i < points->size(); ++i) {
+    const UnpairedObservation& a = (*points)[i - 1];
+    const UnpairedObservation& b = (*points)[i];
+    if (a.point == b.point && a.camera == b.camera) {
+      if (error)
+        *error = path + ": point " + std::to_string(b.point) + " is seen twice by camera " +
+                 std::to_string(b.camera);
+      return false;
+    }
+  }
+  return true;
+}
+
+bool WritePointsCsv(const std::string& path, const std::vector<UnpairedObservation>& points,
+                    std::string* error) {
+  std::string out = "point,camera,u,v\n";
+  out.reserve(points.size() * 32 + 32);
+  char buf[128];
+  for (const auto& p : points) {
+    std::snprintf(buf, sizeof buf, "%lld,%d,%.7f,%.7f\n", static_cast<long long>(p.point),
+                  p.camera, p.uv.x(), p.uv.y());
+    out += buf;
+  }
+  return AtomicWriteFile(path, out, error);
 }
 
 bool WriteBlobsCsv(const std::string& path, const std::vector<BlobObservation>& blobs,
@@ -267,6 +313,9 @@ bool ReadDataset(const std::string& dir, Dataset* dataset, std::string* error) {
     if (!ReadBlobsCsv(dir + "/triangle.csv", d.cameras, &d.triangle_blobs, error)) return false;
     d.has_triangle = true;
   }
+  if (FileExists(dir + "/points.csv") &&
+      !ReadPointsCsv(dir + "/points.csv", d.cameras, &d.points, error))
+    return false;
   *dataset = std::move(d);
   return true;
 }
@@ -284,6 +333,8 @@ bool WriteDataset(const std::string& dir, const Dataset& dataset, std::string* e
     if (!WriteTriangleFile(dir + "/triangle.yaml", dataset.triangle, error)) return false;
     if (!WriteBlobsCsv(dir + "/triangle.csv", dataset.triangle_blobs, error)) return false;
   }
+  if (!dataset.points.empty() && !WritePointsCsv(dir + "/points.csv", dataset.points, error))
+    return false;
   return true;
 }
 

@@ -5,6 +5,8 @@
 //   wand.yaml             L_AB, L_BC (3 markers, B between) or markers: 2 and L_AB
 //   triangle.csv          optional, same columns as blobs.csv, static floor triangle
 //   triangle.yaml         optional, markers: 4x3 world coordinates (m), names: [E, F, G, D]
+//   points.csv            optional, point,camera,u,v: unpaired ("background") points, each
+//                         an unknown 3-D point seen by the cameras sharing its id
 //   truth/                simulator only; never read by the solver
 #pragma once
 
@@ -22,6 +24,15 @@ struct BlobObservation {
   int64_t frame = 0;                             // frame index (the trigger), >= 0
   int camera = 0;                                // camera index, 0..M-1
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // pixels, (0,0) = centre of the top-left pixel
+};
+
+// One observation of an unpaired point (easyWand's and Argus's "background"
+// points): a static or moving point whose 3-D position is unknown, seen by
+// every camera that has a row with its id.
+struct UnpairedObservation {
+  int64_t point = 0;                             // the point's id, >= 0
+  int camera = 0;                                // camera index, 0..M-1
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // pixels, as in blobs.csv
 };
 
 struct WandSpec {
@@ -47,6 +58,7 @@ struct Dataset {
   bool has_triangle = false;
   std::vector<BlobObservation> triangle_blobs;  // sorted by (frame, camera)
   TriangleSpec triangle;
+  std::vector<UnpairedObservation> points;  // points.csv, sorted by (point, camera); may be empty
 };
 
 // Reads the folder; every error names the file (and line for CSV) and why:
@@ -65,6 +77,14 @@ bool ParseBlobsCsv(const std::string& text, const std::string& path,
                    std::string* error);
 bool WriteBlobsCsv(const std::string& path, const std::vector<BlobObservation>& blobs,
                    std::string* error);
+// points.csv: header point,camera,u,v; a camera may see a point once.
+bool ReadPointsCsv(const std::string& path, const std::vector<Camera>& cameras,
+                   std::vector<UnpairedObservation>* points, std::string* error);
+bool ParsePointsCsv(const std::string& text, const std::string& path,
+                    const std::vector<Camera>& cameras, std::vector<UnpairedObservation>* points,
+                    std::string* error);
+bool WritePointsCsv(const std::string& path, const std::vector<UnpairedObservation>& points,
+                    std::string* error);
 bool ReadWandFile(const std::string& path, WandSpec* wand, std::string* error);
 bool ParseWandYaml(const std::string& text, const std::string& path, WandSpec* wand,
                    std::string* error);
