@@ -29,7 +29,9 @@ void Usage(FILE* out) {
                "options:\n"
                "  -o, --output FILE      calibration.yaml to write (required)\n"
                "  --ref N                reference camera (default 0)\n"
-               "  --refine-intrinsics    also refine focal length, principal point, distortion\n"
+               "  --refine-intrinsics [MODE]  also refine intrinsics in the final pass, with a prior\n"
+               "                         at the given values: focal (fx, fy), focal,center,\n"
+               "                         all (the default: focal, centre and distortion)\n"
                "  --threads N            threads of the pairwise stage and the BA (default 2)\n"
                "  --no-partial           do not use partially seen wands\n"
                "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
@@ -62,6 +64,11 @@ void PrintTables(const CalibrationResult& r) {
       " (%d from partially seen wands), %d wand frames, %zu outliers\n",
       r.reprojection_rms, r.reprojection_rms_coord, r.num_observations, r.num_partial_observations,
       r.num_wand_frames, r.outliers.size());
+  if (r.num_points > 0) std::printf("unpaired points (points.csv) used: %d\n", r.num_points);
+  std::printf("initial poses:");
+  for (int c = 0; c < r.num_cameras; ++c)
+    if (!r.cameras[c].init.empty()) std::printf("\n  cam%d: %s", c, r.cameras[c].init.c_str());
+  std::printf("\n");
   std::printf("wand length error eps_d %.4f mm RMS over %d frames; pixel sigma estimate %.4f px\n",
               r.wand_length_rms * 1e3, r.wand_length_frames, r.sigma_px);
   if (!r.triangle_errors.empty()) {
@@ -114,8 +121,20 @@ int RunCalibrate(int argc, char** argv) {
       const char* v = value("--threads");
       if (!v) return 1;
       opt.num_threads = std::max(1, std::atoi(v));
-    } else if (a == "--refine-intrinsics") {
-      opt.refine_intrinsics = true;
+    } else if (a == "--refine-intrinsics" || a.rfind("--refine-intrinsics=", 0) == 0) {
+      // An optional mode: focal | focal,center | center | distortion | all
+      // (comma-separated); alone it means all.
+      std::string mode = a.size() > 19 ? a.substr(20) : "";
+      if (mode.empty() && i + 1 < argc && vsn::ParseIntrinsicsMask(argv[i + 1], nullptr))
+        mode = argv[++i];
+      if (mode.empty()) mode = "all";
+      if (!vsn::ParseIntrinsicsMask(mode, &opt.refine_intrinsics)) {
+        std::fprintf(stderr,
+                     "vsncal calibrate: --refine-intrinsics: '%s' is not focal, focal,center, "
+                     "all (or center, distortion)\n",
+                     mode.c_str());
+        return 2;
+      }
     } else if (a == "--fallback-pairwise") {
       opt.fallback_pairwise = true;
     } else if (a == "--ceres-ba") {

@@ -1,5 +1,6 @@
 #include "host/lib/bundle.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -156,6 +157,28 @@ ceres::LossFunction* MakeLoss(const BundleOptions& options) {
 
 }  // namespace
 
+bool ParseIntrinsicsMask(const std::string& text, unsigned* mask) {
+  unsigned m = 0;
+  size_t i = 0;
+  while (i <= text.size()) {
+    const size_t j = std::min(text.find(',', i), text.size());
+    const std::string w = text.substr(i, j - i);
+    if (w == "focal")
+      m |= kIntrinsicsFocal;
+    else if (w == "center" || w == "centre")
+      m |= kIntrinsicsCenter;
+    else if (w == "distortion")
+      m |= kIntrinsicsDistortion;
+    else if (w == "all")
+      m |= kIntrinsicsAll;
+    else
+      return false;
+    i = j + 1;
+  }
+  if (mask) *mask = m;
+  return m != 0;
+}
+
 int BundleState::NumActiveCameras() const {
   int n = 0;
   for (char a : camera_active) n += a ? 1 : 0;
@@ -164,7 +187,13 @@ int BundleState::NumActiveCameras() const {
 
 int BundleState::NumActiveFrames() const {
   int n = 0;
-  for (const auto& f : frames) n += f.active ? 1 : 0;
+  for (const auto& f : frames) n += f.active && !f.is_point ? 1 : 0;
+  return n;
+}
+
+int BundleState::NumActivePoints() const {
+  int n = 0;
+  for (const auto& f : frames) n += f.active && f.is_point ? 1 : 0;
   return n;
 }
 
@@ -212,7 +241,7 @@ void BuildBundleProblem(const BundleState& state, const BundleOptions& options,
   for (const BundleObservation& o : state.obs) {
     if (!state.Used(o)) continue;
     const int c = o.camera, f = o.frame_index;
-    const double offset = state.offsets[o.marker];
+    const double offset = state.frames[f].is_point ? 0.0 : state.offsets[o.marker];
     const Camera& cam = state.cameras[c];
     ceres::LossFunction* loss = MakeLoss(options);
     double* q = blocks->q[c].data();
@@ -241,12 +270,23 @@ void BuildBundleProblem(const BundleState& state, const BundleOptions& options,
     camera_used[c] = 1;
   }
   for (size_t f = 0; f < state.frames.size(); ++f) {
-    if (frame_used[f]) problem->SetManifold(blocks->wand[f].data(), new WandManifold());
+    if (!frame_used[f]) continue;
+    // An unpaired point: its direction entries are held.
+    if (state.frames[f].is_point)
+      problem->SetManifold(blocks->wand[f].data(), new ceres::SubsetManifold(6, {3, 4, 5}));
+    else
+      problem->SetManifold(blocks->wand[f].data(), new WandManifold());
   }
   if (options.refine_intrinsics) {
     for (size_t c = 0; c < state.cameras.size(); ++c) {
       if (!camera_used[c]) continue;
       const Camera& cam = state.cameras[c];
+      const int np = static_cast<int>(cam.params.size());
+      std::vector<int> held;
+      for (int i = 0; i < np; ++i)
+        if (!IntrinsicFree(options.refine_intrinsics, i)) held.push_back(i);
+      if (!held.empty())
+        problem->SetManifold(blocks->intrinsics[c].data(), new ceres::SubsetManifold(np, held));
       std::vector<double> w(cam.params.size());
       for (size_t i = 0; i < w.size(); ++i) {
         const double sd = i < 2   ? options.prior_focal * std::abs(cam.params[i])
@@ -336,7 +376,7 @@ std::optional<Eigen::Vector2d> Predict(const BundleState& state, const BundleObs
                  state.Marker(o.frame_index, o.marker));
 }
 
-bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, double sigma2,
+bool ComputeCameraCovariance(const BundleState& state, unsigned refine_intrinsics, double sigma2,
                              CameraCovariance* cov, std::string* error) {
   const int m = static_cast<int>(state.cameras.size());
   // Camera-side unknowns: 6 per active non-reference camera, then the
@@ -349,12 +389,16 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
       dim += 6;
     }
   }
+  // Per camera its free intrinsics' columns (params outside the mask: -1).
+  std::vector<std::vector<int>> intr_col(m);
   if (refine_intrinsics) {
     for (int c = 0; c < m; ++c) {
-      if (state.camera_active[c]) {
-        intr_index[c] = dim;
-        dim += static_cast<int>(state.cameras[c].params.size());
-      }
+      if (!state.camera_active[c]) continue;
+      intr_index[c] = dim;
+      const int np = static_cast<int>(state.cameras[c].params.size());
+      intr_col[c].assign(np, -1);
+      for (int i = 0; i < np; ++i)
+        if (IntrinsicFree(refine_intrinsics, i)) intr_col[c][i] = dim++;
     }
   }
   BundleBlocks blocks;
@@ -363,7 +407,7 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
   ceres::SphereManifold<3> sm;
   Eigen::MatrixXd S = Eigen::MatrixXd::Zero(dim, dim);  // in Ceres's tangent
   double ssr = 0;
-  int n = 0, frames = 0;
+  int n = 0, frames = 0, frame_params = 0;
   if (!refine_intrinsics) {
     // The fast path (bundle_lm.h): its rotation tangent is twice Ceres's
     // QuaternionManifold delta, so J_ceres = J T with T = diag(2,2,2,1,1,1).
@@ -382,6 +426,7 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
     ssr = rcs.ssr;
     n = rcs.num_residuals;
     frames = rcs.num_frames;
+    frame_params = rcs.num_frame_parameters;
   } else {
     // Observations of each frame (state.obs is not necessarily grouped).
     std::vector<std::vector<int>> by_frame(state.frames.size());
@@ -393,6 +438,8 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
       const auto& list = by_frame[f];
       if (list.empty()) continue;
       ++frames;
+      const bool is_point = state.frames[f].is_point;
+      frame_params += is_point ? 3 : 5;
       // Local camera-side columns of this frame.
       std::vector<int> local_cols;  // global column of each local column
       std::vector<int> local_of(dim, -1);
@@ -417,7 +464,8 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
         const int np = static_cast<int>(cam.params.size());
         std::unique_ptr<ceres::CostFunction> cost(VisitCameraModel(cam.model, [&](auto model) {
           using Model = decltype(model);
-          return WandMarkerReprojection<Model>::Create(o.uv, state.offsets[o.marker]);
+          return WandMarkerReprojection<Model>::Create(o.uv,
+                                                       is_point ? 0.0 : state.offsets[o.marker]);
         }));
         const double* params[5] = {blocks.intrinsics[c].data(), blocks.q[c].data(),
                                    blocks.t[c].data(), blocks.wand[f].data(),
@@ -442,7 +490,8 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
           for (int k = 0; k < 3; ++k) jc[r].emplace_back(local(pose_index[c] + 3 + k), Jt.col(k));
         }
         if (intr_index[c] >= 0) {
-          for (int k = 0; k < np; ++k) jc[r].emplace_back(local(intr_index[c] + k), Ji.col(k));
+          for (int k = 0; k < np; ++k)
+            if (intr_col[c][k] >= 0) jc[r].emplace_back(local(intr_col[c][k]), Ji.col(k));
         }
       }
       const int nl = static_cast<int>(local_cols.size());
@@ -450,7 +499,8 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
       for (size_t r = 0; r < list.size(); ++r) {
         for (const auto& [col, v] : jc[r]) Jc.block(2 * r, col, 2, 1) = v;
       }
-      const Eigen::Matrix<double, 5, 5> Hff = Jf.transpose() * Jf;
+      Eigen::Matrix<double, 5, 5> Hff = Jf.transpose() * Jf;
+      if (is_point) Hff(3, 3) = Hff(4, 4) = 1.0;  // no direction (zero columns): decoupled
       const Eigen::MatrixXd Hcf = Jc.transpose() * Jf;
       Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(Hff);
       const Eigen::MatrixXd Sl = Jc.transpose() * Jc - Hcf * ldlt.solve(Hcf.transpose());
@@ -458,7 +508,7 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
         for (int b = 0; b < nl; ++b) S(local_cols[a], local_cols[b]) += Sl(a, b);
     }
   }
-  int p = 5 * frames + dim;
+  int p = frame_params + dim;
   cov->num_residuals = n;
   cov->num_parameters = p;
   if (sigma2 < 0) {
@@ -509,7 +559,7 @@ bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, d
 bool TriangulatePoint(const std::vector<const Camera*>& cameras,
                       const std::vector<Rigid3d>& cam_from_x,
                       const std::vector<Eigen::Vector2d>& uv, Eigen::Vector3d* x,
-                      int gauss_newton_iterations) {
+                      int gauss_newton_iterations, Eigen::Matrix3d* information) {
   const size_t n = cameras.size();
   if (n < 2 || cam_from_x.size() != n || uv.size() != n) return false;
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
@@ -549,6 +599,17 @@ bool TriangulatePoint(const std::vector<const Camera*>& cameras,
     if (step.norm() < 1e-12 * (1 + X.norm())) break;
   }
   if (!X.allFinite()) return false;
+  if (information) {
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < n; ++i) {
+      Eigen::Vector2d p;
+      Eigen::Matrix<double, 2, 3> Jp;
+      if (!cameras[i]->ImgFromCam(cam_from_x[i] * X, &p, &Jp) || !Jp.allFinite()) return false;
+      const Eigen::Matrix<double, 2, 3> J = Jp * cam_from_x[i].R();
+      H.noalias() += J.transpose() * J;
+    }
+    *information = H;
+  }
   *x = X;
   return true;
 }

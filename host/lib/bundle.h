@@ -14,8 +14,14 @@
 //                 (eq. 11). (One block, not the two of cost_functions.h's
 //                 WandMarkerReprojection: Ceres's Schur solvers need a single
 //                 eliminated block per residual.)
+//   unpaired point (WandFrame::is_point, points.csv): the same block with
+//                 only `point` free (3 parameters; dir held), observed as
+//                 marker 0 (offset 0).
 // Tangent space (covariance, CRB): per camera [dq (3), dt (3)] in Ceres's
-// manifold convention, per frame [dpoint (3), ddir (2)].
+// manifold convention, per frame [dpoint (3), ddir (2)], per point [dpoint (3)].
+// Intrinsics refined (refine_intrinsics, a mask of kIntrinsics*): the
+// model's params in its order, fx fy cx cy first (camera_models.h), those
+// outside the mask held.
 //
 // Problem building and solving are separate: BuildBundleProblem() fills a
 // ceres::Problem from a BundleState; SolveBundle() builds, solves and writes
@@ -45,6 +51,7 @@ struct WandFrame {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();  // marker A, reference frame (m)
   Eigen::Vector3d dir = Eigen::Vector3d::UnitX();   // unit, A towards the last marker
   bool active = true;                               // in the problem
+  bool is_point = false;  // an unpaired point (points.csv): `frame` is its id, dir unused
 };
 
 struct BundleObservation {
@@ -66,7 +73,8 @@ struct BundleState {
   std::vector<BundleObservation> obs;
 
   int NumActiveCameras() const;
-  int NumActiveFrames() const;
+  int NumActiveFrames() const;  // wand frames only (not unpaired points)
+  int NumActivePoints() const;  // unpaired points in the problem
   // Observations in the problem: inlier, active camera and frame.
   bool Used(const BundleObservation& o) const {
     return o.inlier && camera_active[o.camera] && frames[o.frame_index].active;
@@ -79,11 +87,35 @@ struct BundleState {
 
 enum class LossKind { kSquared, kHuber, kCauchy };
 
+// Which intrinsics a refining pass frees (a bit mask; 0 = none).
+enum IntrinsicsMask : unsigned {
+  kIntrinsicsNone = 0,
+  kIntrinsicsFocal = 1,       // fx, fy
+  kIntrinsicsCenter = 2,      // cx, cy
+  kIntrinsicsDistortion = 4,  // every other parameter of the model
+  kIntrinsicsAll = 7,
+};
+// True when parameter i of a model (fx fy cx cy first) is free under mask.
+inline bool IntrinsicFree(unsigned mask, int i) {
+  return (mask & (i < 2 ? kIntrinsicsFocal : i < 4 ? kIntrinsicsCenter : kIntrinsicsDistortion)) !=
+         0;
+}
+// "focal", "focal,center", "center", "distortion", "all" (comma-separated
+// words) into a mask; false for anything else (mask untouched).
+bool ParseIntrinsicsMask(const std::string& text, unsigned* mask);
+// Free parameters of a model with n params under mask.
+inline int NumFreeIntrinsics(unsigned mask, int n) {
+  int k = 0;
+  for (int i = 0; i < n; ++i) k += IntrinsicFree(mask, i) ? 1 : 0;
+  return k;
+}
+
 struct BundleOptions {
   LossKind loss = LossKind::kSquared;  // robust loss on the 2-D residual
   double loss_scale_px = 2.0;          // the robust loss's scale (px)
-  bool refine_intrinsics = false;      // free every camera's intrinsics too, with a Gaussian
-                                       // prior at their given values (MAP; the terms below)
+  unsigned refine_intrinsics = 0;      // IntrinsicsMask: free these intrinsics of every camera,
+                                       // with a Gaussian prior at their given values (MAP; the
+                                       // terms below)
   double prior_sigma_px = 1.0;         // pixel sigma the prior's weights are scaled by
   double prior_focal = 0.02;           // prior std of fx, fy (fraction of the given value)
   double prior_center_px = 10.0;       // ... of cx, cy (px)
@@ -150,16 +182,20 @@ struct CameraCovariance {
   double sigma2 = 0;                                  // per-coordinate variance used (px^2)
   int num_residuals = 0, num_parameters = 0;
 };
-bool ComputeCameraCovariance(const BundleState& state, bool refine_intrinsics, double sigma2,
+// refine_intrinsics: the IntrinsicsMask of the pass (its free intrinsics are
+// marginalised too).
+bool ComputeCameraCovariance(const BundleState& state, unsigned refine_intrinsics, double sigma2,
                              CameraCovariance* cov, std::string* error);
 
 // Linear multi-view triangulation from bearings (minimises the summed squared
 // distances to the rays), refined by Gauss-Newton on the reprojection error.
 // Cameras are given as cam_from_x poses; the result is in x. False when fewer
 // than 2 rays or a degenerate geometry.
+// `information`, when given: JᵀJ of the reprojection error at the result
+// (px⁻² m²... i.e. the point's covariance is sigma² information⁻¹).
 bool TriangulatePoint(const std::vector<const Camera*>& cameras,
                       const std::vector<Rigid3d>& cam_from_x,
                       const std::vector<Eigen::Vector2d>& uv, Eigen::Vector3d* x,
-                      int gauss_newton_iterations = 5);
+                      int gauss_newton_iterations = 5, Eigen::Matrix3d* information = nullptr);
 
 }  // namespace vsn

@@ -97,6 +97,12 @@ class WandLM {
   }
 
   int num_frames() const { return static_cast<int>(frame_state_.size()); }
+  // Free parameters of the frames: 5 per wand frame, 3 per unpaired point.
+  int num_frame_parameters() const {
+    int p = 0;
+    for (char pt : is_point_) p += pt ? 3 : 5;
+    return p;
+  }
   int num_observations() const { return static_cast<int>(obs_.size()); }
   int dim() const { return dim_; }
   const std::vector<int>& pose_index() const { return pose_index_; }
@@ -323,6 +329,7 @@ class WandLM {
       std::stable_sort(first, last,
                        [&](int a, int b) { return state_.obs[a].camera < state_.obs[b].camera; });
       frame_state_.push_back(f);
+      is_point_.push_back(state_.frames[f].is_point ? 1 : 0);
       P_.push_back(state_.frames[f].point);
       d_.push_back(state_.frames[f].dir.normalized());
       for (auto it = first; it != last; ++it) {
@@ -332,7 +339,7 @@ class WandLM {
           const int at = static_cast<int>(obs_.size());
           runs_.push_back(Run{o.camera, at, at});
         }
-        obs_.push_back(Obs{o.uv, state_.offsets[o.marker]});
+        obs_.push_back(Obs{o.uv, state_.frames[f].is_point ? 0.0 : state_.offsets[o.marker]});
         runs_.back().end = static_cast<int>(obs_.size());
       }
       run_begin_.push_back(static_cast<int>(runs_.size()));
@@ -409,6 +416,10 @@ class WandLM {
           a->g.segment<6>(pi) += gc;
         }
       }
+      // An unpaired point has no direction: its two direction rows are
+      // zero in J; unit diagonal entries keep the block invertible and
+      // decoupled (zero gradient, so a zero step; exact marginalisation).
+      if (is_point_[f]) V(3, 3) = V(4, 4) = 1.0;
       V_[f] = V;
       g_frame_[f] = g;
     }
@@ -485,6 +496,7 @@ class WandLM {
   int dim_ = 0, num_pose_cameras_ = 0;
   // frames
   std::vector<int> frame_state_;         // index into state_.frames
+  std::vector<char> is_point_;           // 1: an unpaired point (3 parameters)
   std::vector<Eigen::Vector3d> P_, Pn_;  // marker A (m)
   std::vector<Eigen::Vector3d> d_, dn_;  // unit direction
   std::vector<int> run_begin_;           // per frame + 1: first run
@@ -521,7 +533,7 @@ bool SolveBundleLM(const BundleOptions& options, BundleState* state, BundleSumma
     return false;
   }
   const int n = 2 * lm.num_observations();
-  const int p = lm.dim() + 5 * lm.num_frames();
+  const int p = lm.dim() + lm.num_frame_parameters();
   summary->num_residuals = n;
   summary->num_parameters = p;
   double sum = lm.Evaluate();
@@ -641,6 +653,7 @@ bool ComputeReducedCameraSystem(const BundleState& state, int num_threads, Reduc
   out->ssr = sum;
   out->num_residuals = 2 * lm.num_observations();
   out->num_frames = lm.num_frames();
+  out->num_frame_parameters = lm.num_frame_parameters();
   return true;
 }
 

@@ -49,7 +49,8 @@ struct ReducedCameraSystem {
   std::vector<int> pose_index;  // per camera: its first row in S, -1 when none
   double ssr = 0;               // sum of squared residuals (px^2)
   int num_residuals = 0;        // scalar residuals (2 per observation)
-  int num_frames = 0;           // frames eliminated (5 parameters each)
+  int num_frames = 0;           // frames and points eliminated
+  int num_frame_parameters = 0; // their parameters (5 per wand frame, 3 per point)
 };
 bool ComputeReducedCameraSystem(const BundleState& state, int num_threads, ReducedCameraSystem* out,
                                 std::string* error);

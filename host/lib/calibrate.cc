@@ -11,6 +11,7 @@
 
 #include "host/lib/metrics.h"
 #include "host/lib/pair_init.h"
+#include "host/lib/registration.h"
 #if __has_include("host/lib/pairwise.h")
 #include "host/lib/pairwise.h"
 #define VSN_HAVE_PAIRWISE 1
@@ -99,13 +100,15 @@ bool FitWand(const std::vector<Eigen::Vector3d>& X, const std::vector<double>& o
   return true;
 }
 
-// Triangulates the markers of a frame from its full views (linear, on
-// bearings) with the current poses; false when a marker fails or the length
-// is off by more than `length_tol`.
-bool InitFrame(const BundleState& st, const std::vector<View>& views, double length_tol,
-               WandFrame* frame) {
+// Triangulates the markers of a frame from the given full views (linear, on
+// bearings, then Gauss-Newton); the wand length's error against its own
+// predicted standard deviation (from the two end markers' covariances at
+// `sigma` px) in *z (|error| / std), and the fitted frame.
+bool TriangulateWand(const BundleState& st, const std::vector<View>& views, double sigma,
+                     WandFrame* frame, double* length_error, double* length_std) {
   const int nm = static_cast<int>(st.offsets.size());
   std::vector<Eigen::Vector3d> X(nm);
+  std::vector<Eigen::Matrix3d> info(nm);
   for (int k = 0; k < nm; ++k) {
     std::vector<const Camera*> cams;
     std::vector<Rigid3d> poses;
@@ -115,10 +118,19 @@ bool InitFrame(const BundleState& st, const std::vector<View>& views, double len
       poses.push_back(st.cam_from_ref[v.camera]);
       uv.push_back(v.uv[k]);
     }
-    if (!TriangulatePoint(cams, poses, uv, &X[k], 0)) return false;
+    if (!TriangulatePoint(cams, poses, uv, &X[k], 3, &info[k])) return false;
   }
   const double L = st.offsets.back();
-  if (std::abs((X[nm - 1] - X[0]).norm() - L) > length_tol * L) return false;
+  const Eigen::Vector3d d = (X[nm - 1] - X[0]).normalized();
+  *length_error = (X[nm - 1] - X[0]).norm() - L;
+  *length_std = HUGE_VAL;
+  if (sigma > 0) {
+    Eigen::LDLT<Eigen::Matrix3d> a(info[0]), c(info[nm - 1]);
+    if (a.info() == Eigen::Success && c.info() == Eigen::Success) {
+      const double var = sigma * sigma * (d.dot(a.solve(d)) + d.dot(c.solve(d)));
+      if (std::isfinite(var) && var > 0) *length_std = std::sqrt(var);
+    }
+  }
   if (!FitWand(X, st.offsets, frame)) return false;
   // In front of every camera that sees it.
   for (const View& v : views) {
@@ -127,6 +139,191 @@ bool InitFrame(const BundleState& st, const std::vector<View>& views, double len
       if (!((st.cam_from_ref[v.camera] * marker).z() > 0)) return false;
     }
   }
+  return true;
+}
+
+// A frame's wand from its full views: accepted when the length is within
+// `length_tol` (fraction) or, with sigma > 0, within the chi-square gate of
+// its own predicted variance. With >= 3 views and a failed test, each view
+// is left out in turn (a camera with a wrong initial pose must not take the
+// frame with it); the best passing subset wins.
+bool InitFrame(const BundleState& st, const std::vector<View>& views, double length_tol,
+               double sigma, double chi2, WandFrame* frame) {
+  const double L = st.offsets.back();
+  auto passes = [&](double err, double sd) {
+    return std::abs(err) <= length_tol * L || (std::isfinite(sd) && err * err <= chi2 * sd * sd);
+  };
+  WandFrame f = *frame;  // keeps the frame's id
+  double err = 0, sd = 0;
+  if (TriangulateWand(st, views, sigma, &f, &err, &sd) && passes(err, sd)) {
+    *frame = f;
+    frame->active = true;
+    return true;
+  }
+  if (views.size() < 3) return false;
+  double best = HUGE_VAL;
+  bool found = false;
+  for (size_t skip = 0; skip < views.size(); ++skip) {
+    std::vector<View> sub;
+    for (size_t j = 0; j < views.size(); ++j)
+      if (j != skip) sub.push_back(views[j]);
+    if (!TriangulateWand(st, sub, sigma, &f, &err, &sd) || !passes(err, sd)) continue;
+    const double score = std::abs(err) / (std::isfinite(sd) ? sd : L);
+    if (score < best) {
+      best = score;
+      const int64_t id = frame->frame;
+      *frame = f;
+      frame->frame = id;
+      found = true;
+    }
+  }
+  if (found) frame->active = true;
+  return found;
+}
+
+// A wand frame seen whole by one camera only, placed from that view and the
+// blobs of the other cameras: every blob that triangulates with one of the
+// view's markers (within `gate` px in both) fixes that marker, and the
+// others lie on the view's rays at the wand's distances; the candidate wand
+// with the most blobs of other cameras within the gate wins, when unique
+// (a 2-marker wand seen partly by one other camera is ambiguous: refused).
+bool InitFrameOneView(const BundleState& st, const View& view, const std::vector<Eigen::Vector2d>*
+                      other_blobs, double gate, WandFrame* frame) {
+  const int nm = static_cast<int>(st.offsets.size());
+  const int m = static_cast<int>(st.cameras.size());
+  const int c1 = view.camera;
+  const Rigid3d& P1 = st.cam_from_ref[c1];
+  const Eigen::Vector3d C1 = P1.Center();
+  std::vector<Eigen::Vector3d> ray(nm);
+  for (int k = 0; k < nm; ++k) {
+    const auto r = st.cameras[c1].CamFromImg(view.uv[k]);
+    if (!r) return false;
+    ray[k] = P1.rotation.conjugate() * r->normalized();
+  }
+  struct Candidate {
+    WandFrame f;
+    int support;
+  };
+  std::vector<Candidate> cands;
+  auto support_of = [&](const WandFrame& f) {
+    int n = 0;
+    for (int c = 0; c < m; ++c) {
+      if (c == c1 || !st.camera_active[c] || other_blobs[c].empty()) continue;
+      for (int k = 0; k < nm; ++k) {
+        const auto p = Project(st.cameras[c], st.cam_from_ref[c], f.point + st.offsets[k] * f.dir);
+        if (!p) continue;
+        for (const Eigen::Vector2d& b : other_blobs[c])
+          if ((b - *p).norm() < gate) {
+            ++n;
+            break;
+          }
+      }
+    }
+    return n;
+  };
+  for (int c2 = 0; c2 < m; ++c2) {
+    if (c2 == c1 || !st.camera_active[c2]) continue;
+    for (const Eigen::Vector2d& b : other_blobs[c2]) {
+      for (int k = 0; k < nm; ++k) {
+        Eigen::Vector3d Xk;
+        const std::vector<const Camera*> cams = {&st.cameras[c1], &st.cameras[c2]};
+        const std::vector<Rigid3d> poses = {P1, st.cam_from_ref[c2]};
+        if (!TriangulatePoint(cams, poses, {view.uv[k], b}, &Xk, 3)) continue;
+        const auto p1 = Project(st.cameras[c1], P1, Xk);
+        const auto p2 = Project(st.cameras[c2], st.cam_from_ref[c2], Xk);
+        if (!p1 || !p2 || (*p1 - view.uv[k]).norm() > gate || (*p2 - b).norm() > gate) continue;
+        // The other markers on their rays at |offset_l - offset_k| from Xk:
+        // s^2 - 2 s r.(Xk - C1) + |Xk - C1|^2 - D^2 = 0, both roots.
+        std::vector<std::vector<Eigen::Vector3d>> options(nm);
+        for (int l = 0; l < nm; ++l) {
+          if (l == k) {
+            options[l] = {Xk};
+            continue;
+          }
+          const double D = std::abs(st.offsets[l] - st.offsets[k]);
+          const Eigen::Vector3d w = Xk - C1;
+          const double bq = ray[l].dot(w), cq = w.squaredNorm() - D * D;
+          const double disc = bq * bq - cq;
+          if (disc < 0) continue;
+          for (double sgn : {-1.0, 1.0}) {
+            const double sl = bq + sgn * std::sqrt(disc);
+            if (sl > 0) options[l].push_back(C1 + sl * ray[l]);
+          }
+        }
+        // Every combination of the roots (at most 4).
+        std::vector<int> idx(nm, 0);
+        for (;;) {
+          bool valid = true;
+          std::vector<Eigen::Vector3d> X(nm);
+          for (int l = 0; l < nm; ++l) {
+            if (options[l].empty()) {
+              valid = false;
+              break;
+            }
+            X[l] = options[l][idx[l]];
+          }
+          if (valid) {
+            WandFrame f;
+            if (FitWand(X, st.offsets, &f)) {
+              // collinear and at the wand's spacing (3 markers)
+              double worst = 0;
+              for (int l = 0; l < nm; ++l)
+                worst = std::max(worst, (f.point + st.offsets[l] * f.dir - X[l]).norm());
+              if (worst < 0.02 * st.offsets.back()) cands.push_back({f, 0});
+            }
+          }
+          int l = 0;
+          while (l < nm && ++idx[l] >= static_cast<int>(std::max<size_t>(1, options[l].size()))) {
+            idx[l] = 0;
+            ++l;
+          }
+          if (l == nm) break;
+        }
+      }
+    }
+  }
+  if (cands.empty()) return false;
+  for (Candidate& c : cands) c.support = support_of(c.f);
+  std::sort(cands.begin(), cands.end(),
+            [](const Candidate& a, const Candidate& b) { return a.support > b.support; });
+  const Candidate& best = cands[0];
+  if (2 * nm + 2 * best.support <= 5) return false;  // fewer scalars than the frame's parameters
+  const double L = st.offsets.back();
+  for (size_t i = 1; i < cands.size(); ++i) {
+    const Candidate& o = cands[i];
+    const bool same = (o.f.point - best.f.point).norm() < 0.05 * L &&
+                      (o.f.dir - best.f.dir).norm() < 0.05;
+    if (!same && o.support >= best.support) return false;  // ambiguous
+  }
+  const int64_t id = frame->frame;
+  *frame = best.f;
+  frame->frame = id;
+  frame->active = true;
+  return true;
+}
+
+// An unpaired point from the observations of active cameras; false with
+// fewer than 2 or an error above `gate` px in one of them.
+bool InitPoint(BundleState* state, int f, const std::vector<int>& obs_of_point, double gate) {
+  const BundleState& st = *state;
+  std::vector<const Camera*> cams;
+  std::vector<Rigid3d> poses;
+  std::vector<Eigen::Vector2d> uv;
+  for (int i : obs_of_point) {
+    const BundleObservation& o = st.obs[i];
+    if (!st.camera_active[o.camera]) continue;
+    cams.push_back(&st.cameras[o.camera]);
+    poses.push_back(st.cam_from_ref[o.camera]);
+    uv.push_back(o.uv);
+  }
+  Eigen::Vector3d X;
+  if (cams.size() < 2 || !TriangulatePoint(cams, poses, uv, &X, 5)) return false;
+  for (size_t j = 0; j < cams.size(); ++j) {
+    const auto p = Project(*cams[j], poses[j], X);
+    if (!p || !((poses[j] * X).z() > 0) || (*p - uv[j]).norm() > gate) return false;
+  }
+  state->frames[f].point = X;
+  state->frames[f].active = true;
   return true;
 }
 
@@ -201,7 +398,9 @@ void UpdateActivity(const CalibrateOptions& opt, BundleState* st) {
         two_cams[f] = 1;
     }
     for (size_t f = 0; f < st->frames.size(); ++f) {
-      if (st->frames[f].active) st->frames[f].active = two_cams[f] && n_obs[f] >= nm + 1;
+      // more scalars than parameters: a wand frame 5, a point 3
+      const int need = st->frames[f].is_point ? 2 : nm + 1;
+      if (st->frames[f].active) st->frames[f].active = two_cams[f] && n_obs[f] >= need;
     }
     std::vector<int> per_cam(st->cameras.size(), 0);
     for (const BundleObservation& o : st->obs)
@@ -224,7 +423,7 @@ int LabelPartialViews(const BlobIndex& blobs, const std::vector<std::vector<char
   int added = 0;
   std::vector<BundleObservation> extra;
   for (size_t f = 0; f < st->frames.size(); ++f) {
-    if (!st->frames[f].active) continue;
+    if (!st->frames[f].active || st->frames[f].is_point) continue;
     for (int c = 0; c < m; ++c) {
       if (!st->camera_active[c] || has_full[f][c]) continue;
       const auto [b, e] = blobs.Find(st->frames[f].frame, c);
@@ -326,6 +525,107 @@ int Resection(const CalibrateOptions& opt, double sigma, const std::vector<char>
   return fixed;
 }
 
+// How a camera's initial pose was found through the vision graph.
+std::string InitDescription(const ShortestPaths& paths, int c) {
+  if (c == paths.reference) return "reference camera";
+  if (!paths.Reachable(c)) return "";
+  std::vector<int> chain;
+  for (int k = c; k >= 0; k = paths.parent[k]) chain.push_back(k);
+  std::string s = "vision graph: ";
+  for (size_t i = chain.size(); i-- > 0;) s += std::to_string(chain[i]) + (i ? "-" : "");
+  char buf[64];
+  std::snprintf(buf, sizeof buf, " (pairwise RMS sum %.3g px)", paths.distance[c]);
+  return s + buf;
+}
+
+// The registration's items: every frame's full views, every unpaired point.
+std::vector<RegistrationItem> RegistrationItems(const WandObservations& full_views,
+                                                const std::vector<UnpairedObservation>& points,
+                                                int m, int nm) {
+  std::vector<RegistrationItem> items;
+  const auto& obs = full_views.obs;
+  for (size_t i = 0; i < obs.size();) {
+    const int64_t f = obs[i].frame;
+    RegistrationItem item;
+    while (i < obs.size() && obs[i].frame == f) {
+      const int c = obs[i].camera;
+      RegistrationView v{c, std::vector<Eigen::Vector2d>(nm)};
+      std::vector<char> seen(nm, 0);
+      while (i < obs.size() && obs[i].frame == f && obs[i].camera == c) {
+        if (obs[i].marker >= 0 && obs[i].marker < nm) {
+          v.uv[obs[i].marker] = obs[i].uv;
+          seen[obs[i].marker] = 1;
+        }
+        ++i;
+      }
+      if (c >= 0 && c < m && std::all_of(seen.begin(), seen.end(), [](char s) { return s; }))
+        item.views.push_back(std::move(v));
+    }
+    if (item.views.size() >= 2) items.push_back(std::move(item));
+  }
+  for (size_t i = 0; i < points.size();) {
+    RegistrationItem item;
+    item.is_point = true;
+    size_t j = i;
+    for (; j < points.size() && points[j].point == points[i].point; ++j)
+      item.views.push_back(RegistrationView{points[j].camera, {points[j].uv}});
+    if (item.views.size() >= 2) items.push_back(std::move(item));
+    i = j;
+  }
+  return items;
+}
+
+// Per-coordinate sigma of the residuals at the start (robust), for the
+// first robust pass's loss scale.
+double InitialSigma(const BundleState& st) {
+  std::vector<double> d2;
+  for (const BundleObservation& o : st.obs) {
+    if (!st.Used(o)) continue;
+    const auto p = Predict(st, o);
+    if (p) d2.push_back((*p - o.uv).squaredNorm());
+  }
+  return RobustSigma(d2);
+}
+
+// Cameras that have an initial pose (or none) but are out of the problem:
+// registered again by resection on what the active cameras triangulate
+// (registration.h); their observations become inliers again. Returns how
+// many came back.
+int RecoverCameras(const CalibrateOptions& opt, const WandObservations& full_views,
+                   const Dataset& ds, std::vector<std::optional<Rigid3d>>& initial, double sigma,
+                   BundleState* st, CalibrationResult* R) {
+  const int m = static_cast<int>(st->cameras.size());
+  if (st->NumActiveCameras() < 2) return 0;
+  std::vector<std::optional<Rigid3d>> poses(m);
+  bool any = false;
+  for (int c = 0; c < m; ++c) {
+    if (st->camera_active[c]) poses[c] = st->cam_from_ref[c];
+    else any = true;
+  }
+  if (!any) return 0;
+  RegistrationOptions ro;
+  ro.pixel_sigma = std::max(sigma, 0.3);
+  ro.labels_ambiguous = full_views.labels_ambiguous;
+  ro.seed = opt.seed;
+  const RegistrationResult rr =
+      RegisterCameras(st->cameras, RegistrationItems(full_views, ds.points, m, ds.wand.markers),
+                      st->offsets, st->reference, poses, ro);
+  int n = 0;
+  for (int c = 0; c < m; ++c) {
+    if (st->camera_active[c] || !rr.cam_from_ref[c]) continue;
+    st->cam_from_ref[c] = *rr.cam_from_ref[c];
+    st->camera_active[c] = 1;
+    for (BundleObservation& o : st->obs)
+      if (o.camera == c) o.inlier = true;
+    R->cameras[c].init = (initial[c] ? "recovered: " : "") + rr.how[c];
+    initial[c] = rr.cam_from_ref[c];
+    ++n;
+  }
+  if (opt.verbose && n > 0)
+    std::fprintf(stderr, "calibrate: %d camera(s) registered again by resection\n", n);
+  return n;
+}
+
 BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma) {
   BundleOptions b;
   b.loss = opt.robust_loss;
@@ -382,7 +682,35 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     R.cameras[c].dijkstra_parent = paths.parent[c];
     R.cameras[c].dijkstra_distance = paths.Reachable(c) ? paths.distance[c] : -1;
   }
+  std::vector<std::optional<Rigid3d>> initial = chained;
+  for (int c = 0; c < m; ++c) R.cameras[c].init = InitDescription(paths, c);
   timer.Done("vision graph");
+
+  // ---- 3b. cameras the graph does not reach: incremental registration ----
+  if (opt.register_incrementally &&
+      std::any_of(initial.begin(), initial.end(), [](const auto& p) { return !p.has_value(); })) {
+    RegistrationOptions ro;
+    ro.pixel_sigma = opt.assumed_sigma_px;
+    ro.labels_ambiguous = full_views.labels_ambiguous;
+    ro.seed = opt.seed;
+    const RegistrationResult rr = RegisterCameras(
+        ds.cameras, RegistrationItems(full_views, ds.points, m, nm), ds.wand.Offsets(), ref,
+        initial, ro);
+    if (rr.why.empty()) {
+      for (int c = 0; c < m; ++c) {
+        if (!rr.how[c].empty()) R.cameras[c].init = rr.how[c];
+        if (!rr.cam_from_ref[c]) R.cameras[c].init.clear();
+      }
+      initial = rr.cam_from_ref;
+    } else if (opt.verbose) {
+      std::fprintf(stderr, "calibrate: incremental registration: %s\n", rr.why.c_str());
+    }
+    if (opt.verbose)
+      for (int c = 0; c < m; ++c)
+        std::fprintf(stderr, "calibrate: cam%d initial pose: %s\n", c,
+                     R.cameras[c].init.empty() ? "none" : R.cameras[c].init.c_str());
+    timer.Done("registration");
+  }
 
   // ---- 4. the BA state: chained poses, triangulated wand frames ----
   BundleState st;
@@ -392,8 +720,8 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   st.cam_from_ref.assign(m, Rigid3d());
   st.camera_active.assign(m, 0);
   for (int c = 0; c < m; ++c) {
-    if (chained[c]) {
-      st.cam_from_ref[c] = *chained[c];
+    if (initial[c]) {
+      st.cam_from_ref[c] = *initial[c];
       st.camera_active[c] = 1;
     }
   }
@@ -420,7 +748,8 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
             std::all_of(seen.begin(), seen.end(), [](char s) { return s != 0; }))
           views.push_back(std::move(v));
       }
-      if (views.size() >= 2) frames.emplace_back(f, std::move(views));
+      // Frames seen whole by one camera wait for the one-view placement.
+      if (!views.empty()) frames.emplace_back(f, std::move(views));
     }
   }
   std::vector<char> frame_init(frames.size(), 0);
@@ -428,21 +757,26 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   for (size_t i = 0; i < frames.size(); ++i) {
     if (full_views.labels_ambiguous && nm == 2) ResolveTwoMarkerLabels(st, &frames[i].second);
     st.frames[i].frame = frames[i].first;
+    st.frames[i].active = false;
   }
   // The length tolerance widens when the chained poses are rough (a weak
   // pairwise stage): the robust passes then clean up.
+  size_t n_multi = 0;
+  for (const auto& fr : frames) n_multi += fr.second.size() >= 2 ? 1 : 0;
   for (double tol : {opt.init_length_tol, 3 * opt.init_length_tol, 6 * opt.init_length_tol}) {
     size_t n_init = 0;
     for (size_t i = 0; i < frames.size(); ++i) {
-      if (!frame_init[i]) frame_init[i] = InitFrame(st, frames[i].second, tol, &st.frames[i]);
+      if (!frame_init[i] && frames[i].second.size() >= 2)
+        frame_init[i] = InitFrame(st, frames[i].second, tol, 0.0, 0.0, &st.frames[i]);
       st.frames[i].active = frame_init[i];
       n_init += frame_init[i] ? 1 : 0;
     }
-    if (n_init >= std::max<size_t>(20, frames.size() / 3)) break;
+    if (n_init >= std::min<size_t>(n_multi, std::max<size_t>(20, n_multi / 3))) break;
   }
   // Observations of the full views (of every frame: frames not yet
   // initialised join after the first pass).
   std::vector<std::vector<char>> has_full(frames.size(), std::vector<char>(m, 0));
+  const size_t num_wand_frames = frames.size();
   for (size_t i = 0; i < frames.size(); ++i) {
     for (const View& v : frames[i].second) {
       has_full[i][v.camera] = 1;
@@ -456,11 +790,45 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
       }
     }
   }
+  // Unpaired points (points.csv): one 3-parameter block each, after the
+  // wand frames; observed as marker 0.
+  std::vector<std::vector<int>> point_obs;
+  for (size_t i = 0; i < ds.points.size();) {
+    size_t j = i;
+    while (j < ds.points.size() && ds.points[j].point == ds.points[i].point) ++j;
+    if (j - i >= 2) {
+      WandFrame pf;
+      pf.frame = ds.points[i].point;
+      pf.is_point = true;
+      pf.active = false;
+      st.frames.push_back(pf);
+      const int f = static_cast<int>(st.frames.size()) - 1;
+      point_obs.emplace_back();
+      for (size_t k = i; k < j; ++k) {
+        BundleObservation o;
+        o.frame_index = f;
+        o.camera = ds.points[k].camera;
+        o.marker = 0;
+        o.uv = ds.points[k].uv;
+        point_obs.back().push_back(static_cast<int>(st.obs.size()));
+        st.obs.push_back(o);
+      }
+    }
+    i = j;
+  }
+  auto init_points = [&](double gate) {
+    for (size_t p = 0; p < point_obs.size(); ++p) {
+      const int f = static_cast<int>(num_wand_frames + p);
+      if (!InitPoint(&st, f, point_obs[p], gate)) st.frames[f].active = false;
+    }
+  };
+  init_points(20 * opt.assumed_sigma_px);
   timer.Done("triangulation");
 
   // ---- 5-6. robust passes, outlier rejection, partial views ----
   const BlobIndex blob_index(ds.blobs);
-  double sigma = 0;
+  // The robust loss's scale from the data: the residuals at the start.
+  double sigma = InitialSigma(st);
   for (int pass = 0; pass < std::max(1, opt.robust_passes); ++pass) {
     UpdateActivity(opt, &st);
     if (st.NumActiveFrames() == 0) break;
@@ -490,23 +858,44 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     }
     if (opt.verbose)
       std::fprintf(stderr, "calibrate: robust pass %d: %s\n", pass + 1, bs.report.c_str());
+    sigma = RejectOutliers(opt, &st);
     if (pass == 0) {
       // Held-out frames and frames that failed the first triangulation,
-      // triangulated with the refined poses.
+      // triangulated with the refined poses, gated by their own predicted
+      // length uncertainty; frames seen whole by one camera placed from it
+      // and the others' blobs; points again.
+      const double gate = std::max(opt.partial_gate_px, opt.partial_gate_sigmas * sigma);
+      std::vector<std::vector<Eigen::Vector2d>> others(m);
       for (size_t i = 0; i < frames.size(); ++i) {
         if (frame_init[i] && !held[i]) continue;
         std::vector<View> views;
         for (const View& v : frames[i].second)
           if (st.camera_active[v.camera]) views.push_back(v);
-        frame_init[i] =
-            views.size() >= 2 && InitFrame(st, views, opt.init_length_tol, &st.frames[i]);
+        if (views.size() >= 2) {
+          frame_init[i] = InitFrame(st, views, opt.init_length_tol, std::max(sigma, 0.05),
+                                    opt.length_chi2, &st.frames[i]);
+        } else if (views.size() == 1 && opt.use_partial) {
+          for (int c = 0; c < m; ++c) {
+            others[c].clear();
+            if (c == views[0].camera) continue;
+            const auto [b, e] = blob_index.Find(frames[i].first, c);
+            for (size_t k = b; k < e; ++k) others[c].push_back(blob_index[k].uv);
+          }
+          frame_init[i] = InitFrameOneView(st, views[0], others.data(), gate, &st.frames[i]);
+        } else {
+          frame_init[i] = 0;
+        }
         st.frames[i].active = frame_init[i];
       }
+      init_points(std::max(3.0 * opt.outlier_sigmas * sigma, 3 * opt.outlier_floor_px));
     }
     sigma = RejectOutliers(opt, &st);
     if (pass == 0 && opt.use_partial) {
       const double gate = std::max(opt.partial_gate_px, opt.partial_gate_sigmas * sigma);
-      LabelPartialViews(blob_index, has_full, gate, &st);
+      const int added = LabelPartialViews(blob_index, has_full, gate, &st);
+      if (opt.verbose)
+        std::fprintf(stderr, "calibrate: %d partial observations labelled (gate %.2f px)\n",
+                     added, gate);
       sigma = RejectOutliers(opt, &st);
     }
     char name[32];
@@ -516,7 +905,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   // Cameras the robust pass could not reconcile: resection, one more pass.
   if (st.NumActiveFrames() > 0) {
     std::vector<char> reachable(m, 0);
-    for (int c = 0; c < m; ++c) reachable[c] = chained[c].has_value();
+    for (int c = 0; c < m; ++c) reachable[c] = initial[c].has_value();
     const int fixed = Resection(opt, sigma, reachable, &st);
     if (fixed > 0) {
       if (opt.verbose)
@@ -528,6 +917,17 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     }
   }
   UpdateActivity(opt, &st);
+  // Cameras with a pose that still left the problem (too few observations
+  // survived): registered again on what the others triangulate, one pass.
+  if (opt.register_incrementally && st.NumActiveFrames() > 0) {
+    if (RecoverCameras(opt, full_views, ds, initial, sigma, &st, &R) > 0) {
+      UpdateActivity(opt, &st);
+      BundleSummary bs;
+      if (SolveBundle(RobustOptions(opt, sigma), &st, &bs)) sigma = RejectOutliers(opt, &st);
+      UpdateActivity(opt, &st);
+      timer.Done("recovery");
+    }
+  }
 
   // ---- 6-7. the final pass: squared loss on the inliers ----
   bool final_ok = false;
@@ -582,10 +982,11 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     cc.observations = rs.count[c];
     cc.partial_observations = rs.partial[c];
     cc.rms_px = rs.per_camera[c];
-    if (!paths.Reachable(c)) {
+    if (!initial[c]) {
       cc.reason =
           "not connected to the reference camera " + std::to_string(ref) + " in the vision graph";
       if (!components_text.empty()) cc.reason += " (components " + components_text + ")";
+      if (opt.register_incrementally) cc.reason += ", and not registered by resection";
     } else if (!final_ok) {
       cc.reason = R.why.empty() ? "bundle adjustment failed" : R.why;
       if (st.NumActiveCameras() < 2) cc.reason = "no other camera is connected to it";
@@ -648,19 +1049,23 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     }
   }
   R.num_wand_frames = st.NumActiveFrames();
+  R.num_points = st.NumActivePoints();
   R.num_observations = rs.total;
   for (int c = 0; c < m; ++c) R.num_partial_observations += rs.partial[c];
   R.num_residuals = 2 * rs.total;
-  R.num_parameters = 6 * (st.NumActiveCameras() - 1) + 5 * st.NumActiveFrames();
+  R.num_parameters =
+      6 * (st.NumActiveCameras() - 1) + 5 * st.NumActiveFrames() + 3 * st.NumActivePoints();
   if (opt.refine_intrinsics) {
     for (int c = 0; c < m; ++c)
-      if (st.camera_active[c]) R.num_parameters += static_cast<int>(st.cameras[c].params.size());
+      if (st.camera_active[c])
+        R.num_parameters += NumFreeIntrinsics(opt.refine_intrinsics,
+                                              static_cast<int>(st.cameras[c].params.size()));
   }
   // Outliers: observations of used frames and cameras left out.
   {
     std::vector<std::pair<int64_t, int>> out;
     for (const BundleObservation& o : st.obs) {
-      if (o.inlier || o.partial) continue;
+      if (o.inlier || o.partial || st.frames[o.frame_index].is_point) continue;
       if (!st.camera_active[o.camera]) continue;
       out.emplace_back(st.frames[o.frame_index].frame, o.camera);
     }

@@ -36,8 +36,8 @@ namespace vsn {
 
 struct CalibrateOptions {
   int reference_camera = 0;  // its frame is the BA gauge (and the world without a triangle)
-  bool refine_intrinsics =
-      false;                 // free focal length, principal point, distortion in the final pass
+  unsigned refine_intrinsics = 0;  // IntrinsicsMask (bundle.h) freed in the final pass, with
+                                   // a prior at the given values (0: intrinsics held)
   WandIdOptions wand_id;     // wand and triangle identification tolerances
   VisionGraphOptions graph;  // INF edges of the vision graph
   int pair_min_common_frames = 30;  // pairs sharing fewer full-wand frames are not calibrated
@@ -45,6 +45,11 @@ struct CalibrateOptions {
   bool fallback_pairwise = false;   // pair_init.h's minimal pairwise stage instead of pairwise.h
   double init_length_tol =
       0.05;  // frames whose triangulated wand length is off by more (fraction) wait for pass 2
+  double length_chi2 = 10.83;  // ... unless within this chi-square (1 dof, 99.9 %) of the
+                               // length's own predicted variance (far frames are uncertain)
+  bool register_incrementally = true;  // cameras the vision graph does not reach: seed pair
+                                       // and resection (registration.h)
+  double assumed_sigma_px = 1.0;       // pixel noise assumed before it is estimated (px)
   bool use_partial = true;       // label partially seen wands by projection and use them
   double partial_gate_px = 3.0;  // gate for assigning a blob to a projected marker, at least (px)
   double partial_gate_sigmas = 6.0;  // ... and this many estimated pixel sigmas
@@ -75,6 +80,7 @@ struct CameraCalibration {
   int observations = 0;                                    // marker observations used
   int partial_observations = 0;                            // ... of which labelled by projection
   Eigen::Vector3d position_std = Eigen::Vector3d::Zero();  // centre std in the world frame (m)
+  std::string init;  // how the initial pose was found ("vision graph: 0-3-5", "incremental: ...")
   int dijkstra_parent = -1;                                // previous camera on the shortest path
   double dijkstra_distance = 0;                            // summed pairwise RMS along it (px)
 };
@@ -110,6 +116,7 @@ struct CalibrationResult {
   int num_wand_frames = 0;                        // frames in the final BA
   int num_observations = 0;                       // marker observations in the final BA
   int num_partial_observations = 0;               // ... labelled by projection
+  int num_points = 0;                             // unpaired points (points.csv) in the final BA
   WandIdStats wand_id_stats;
   std::vector<std::pair<std::string, double>> stage_seconds;
   BundleState state;  // the final BA state (reference-camera frame)

@@ -68,6 +68,7 @@ std::string CalibrationToYaml(const CalibrationResult& r) {
       fs << "reprojection_rms" << cc.rms_px;
       fs << "observations" << cc.observations;
       fs << "position_std" << ToMat(cc.position_std);
+      if (!cc.init.empty()) fs << "initialization" << cc.init;
     } else {
       fs << "observations" << cc.observations;
       fs << "calibrated" << 0;

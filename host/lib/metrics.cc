@@ -39,6 +39,7 @@ double WandLengthRms(const BundleState& state, double wand_length, int* num_fram
   double sum = 0;
   int n = 0;
   for (size_t f = 0; f < state.frames.size(); ++f) {
+    if (state.frames[f].is_point) continue;
     Eigen::Vector3d X[2];
     bool ok = true;
     const int ends[2] = {0, nm - 1};

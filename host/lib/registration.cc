@@ -1,0 +1,355 @@
+#include "host/lib/registration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "host/lib/bundle.h"
+#include "host/lib/essential.h"
+
+namespace vsn {
+
+namespace {
+
+// The view of `camera` in an item, or null.
+const RegistrationView* ViewOf(const RegistrationItem& item, int camera) {
+  for (const RegistrationView& v : item.views)
+    if (v.camera == camera) return &v;
+  return nullptr;
+}
+
+// Unit bearing of a pixel; nullopt outside the model's domain.
+std::optional<Eigen::Vector3d> Bearing(const Camera& cam, const Eigen::Vector2d& uv) {
+  const auto r = cam.CamFromImg(uv);
+  if (!r || !r->allFinite() || !(r->norm() > 0)) return std::nullopt;
+  return r->normalized();
+}
+
+class Registrar {
+ public:
+  Registrar(const std::vector<Camera>& cameras, const std::vector<RegistrationItem>& items,
+            const std::vector<double>& offsets, const RegistrationOptions& opt)
+      : cameras_(cameras),
+        items_(items),
+        offsets_(offsets),
+        opt_(opt),
+        m_(static_cast<int>(cameras.size())),
+        pose_(cameras.size()),
+        how_(cameras.size()),
+        X_(items.size()),
+        have_X_(items.size(), 0),
+        swap_(items.size()) {}
+
+  std::vector<std::optional<Rigid3d>>& poses() { return pose_; }
+  std::vector<std::string>& how() { return how_; }
+  bool scaled() const { return scaled_; }
+
+  int NumRegistered() const {
+    int n = 0;
+    for (const auto& p : pose_) n += p ? 1 : 0;
+    return n;
+  }
+
+  // Step 1: the best-conditioned pair; false when no pair qualifies.
+  bool Seed() {
+    int best_a = -1, best_b = -1, best_n = 0;
+    Rigid3d best_pose;
+    for (int a = 0; a < m_; ++a) {
+      for (int b = a + 1; b < m_; ++b) {
+        Rigid3d b_from_a;
+        const int n = TwoView(a, b, &b_from_a);
+        if (n > best_n) {
+          best_n = n;
+          best_a = a;
+          best_b = b;
+          best_pose = b_from_a;
+        }
+      }
+    }
+    if (best_a < 0 || best_n < opt_.min_seed_inliers) return false;
+    std::fill(pose_.begin(), pose_.end(), std::nullopt);
+    pose_[best_a] = Rigid3d();
+    pose_[best_b] = best_pose;
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "incremental: seed pair %d-%d (%d inlier correspondences)",
+                  best_a, best_b, best_n);
+    how_[best_a] = how_[best_b] = buf;
+    return true;
+  }
+
+  // Step 2: triangulates every item seen by >= 2 registered cameras and,
+  // until the scale is known, rescales the reconstruction by the wand.
+  void Triangulate() {
+    const int nm = static_cast<int>(offsets_.size());
+    for (size_t i = 0; i < items_.size(); ++i) {
+      const RegistrationItem& it = items_[i];
+      std::vector<int> reg;
+      for (size_t v = 0; v < it.views.size(); ++v)
+        if (pose_[it.views[v].camera]) reg.push_back(static_cast<int>(v));
+      have_X_[i] = 0;
+      if (reg.size() < 2) continue;
+      const int nk = it.is_point ? 1 : nm;
+      swap_[i].assign(it.views.size(), 0);
+      if (!it.is_point && opt_.labels_ambiguous && nk == 2) AlignLabels(it, reg, &swap_[i]);
+      X_[i].resize(nk);
+      bool ok = true;
+      for (int k = 0; k < nk && ok; ++k) {
+        std::vector<const Camera*> cams;
+        std::vector<Rigid3d> poses;
+        std::vector<Eigen::Vector2d> uv;
+        for (int v : reg) {
+          const RegistrationView& view = it.views[v];
+          cams.push_back(&cameras_[view.camera]);
+          poses.push_back(*pose_[view.camera]);
+          uv.push_back(view.uv[swap_[i][v] ? nk - 1 - k : k]);
+        }
+        ok = TriangulatePoint(cams, poses, uv, &X_[i][k], 3);
+        for (size_t j = 0; j < poses.size() && ok; ++j) ok = (poses[j] * X_[i][k]).z() > 0;
+      }
+      have_X_[i] = ok ? 1 : 0;
+    }
+    if (scaled_) return;
+    std::vector<double> lengths;
+    for (size_t i = 0; i < items_.size(); ++i)
+      if (have_X_[i] && !items_[i].is_point) lengths.push_back((X_[i].back() - X_[i][0]).norm());
+    if (lengths.empty()) return;
+    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+    const double median = lengths[lengths.size() / 2];
+    if (!(median > 0)) return;
+    const double s = offsets_.back() / median;
+    for (auto& p : pose_)
+      if (p) p->translation *= s;
+    for (size_t i = 0; i < items_.size(); ++i)
+      for (auto& x : X_[i]) x *= s;
+    scaled_ = true;
+  }
+
+  // Step 3: adds the best resectable camera; false when none.
+  bool AddOne() {
+    std::vector<std::pair<int, int>> order;  // (-candidates, camera)
+    for (int c = 0; c < m_; ++c) {
+      if (pose_[c]) continue;
+      int n = 0;
+      for (size_t i = 0; i < items_.size(); ++i)
+        if (have_X_[i] && ViewOf(items_[i], c)) n += static_cast<int>(X_[i].size());
+      if (n >= opt_.min_resection_inliers) order.emplace_back(-n, c);
+    }
+    std::sort(order.begin(), order.end());
+    for (const auto& [neg, c] : order) {
+      (void)neg;
+      if (Resect(c)) return true;
+    }
+    return false;
+  }
+
+ private:
+  // Inlier correspondences of the pair's essential matrix (0 when it fails),
+  // and the pose of b relative to a (|t| = 1).
+  int TwoView(int a, int b, Rigid3d* b_from_a) {
+    const int nm = static_cast<int>(offsets_.size());
+    std::vector<Eigen::Vector3d> xa, xb;
+    std::vector<int> wand_corr;  // 1: a wand correspondence
+    for (const RegistrationItem& it : items_) {
+      const RegistrationView* va = ViewOf(it, a);
+      const RegistrationView* vb = ViewOf(it, b);
+      if (!va || !vb) continue;
+      const int nk = it.is_point ? 1 : nm;
+      const bool amb = !it.is_point && opt_.labels_ambiguous && nk == 2;
+      for (int h = 0; h < (amb ? 2 : 1); ++h) {
+        for (int k = 0; k < nk; ++k) {
+          const auto ba = Bearing(cameras_[a], va->uv[k]);
+          const auto bb = Bearing(cameras_[b], vb->uv[h ? nk - 1 - k : k]);
+          if (!ba || !bb) continue;
+          xa.push_back(*ba);
+          xb.push_back(*bb);
+          wand_corr.push_back(it.is_point ? 0 : 1);
+        }
+      }
+    }
+    if (xa.size() < 8) return 0;
+    RansacOptions ro;
+    const double fa = cameras_[a].MeanFocal(), fb = cameras_[b].MeanFocal();
+    ro.max_error = opt_.ransac_sigmas * opt_.pixel_sigma * std::sqrt(1 / (fa * fa) + 1 / (fb * fb));
+    ro.max_trials = 5000;
+    ro.seed = opt_.seed;
+    const RelativePoseResult rp = EstimateRelativePose(xa, xb, ro);
+    if (!rp.ok) return 0;
+    // Conditioning: the median triangulation angle of the inliers.
+    std::vector<double> angles;
+    for (size_t i = 0; i < xa.size(); ++i) {
+      if (!rp.inliers[i]) continue;
+      const Eigen::Vector3d ray_b_in_a = rp.b_from_a.rotation.conjugate() * xb[i];
+      angles.push_back(std::acos(std::clamp(xa[i].dot(ray_b_in_a), -1.0, 1.0)));
+    }
+    if (angles.empty()) return 0;
+    std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
+    if (angles[angles.size() / 2] * 180 / M_PI < opt_.min_seed_parallax_deg) return 0;
+    *b_from_a = rp.b_from_a;
+    return rp.num_inliers;
+  }
+
+  // 2-marker wand: for each registered view after the first, whether its
+  // labels are swapped relative to the first (the smaller two-view error).
+  void AlignLabels(const RegistrationItem& it, const std::vector<int>& reg,
+                   std::vector<char>* swap) const {
+    const RegistrationView& v0 = it.views[reg[0]];
+    for (size_t j = 1; j < reg.size(); ++j) {
+      const RegistrationView& vj = it.views[reg[j]];
+      double cost[2] = {0, 0};
+      for (int s = 0; s < 2; ++s) {
+        for (int k = 0; k < 2; ++k) {
+          const std::vector<const Camera*> cams = {&cameras_[v0.camera], &cameras_[vj.camera]};
+          const std::vector<Rigid3d> poses = {*pose_[v0.camera], *pose_[vj.camera]};
+          const Eigen::Vector2d uvj = vj.uv[s ? 1 - k : k];
+          Eigen::Vector3d X;
+          if (!TriangulatePoint(cams, poses, {v0.uv[k], uvj}, &X, 2)) {
+            cost[s] += 1e12;
+            continue;
+          }
+          const auto p0 = Project(*cams[0], poses[0], X);
+          const auto pj = Project(*cams[1], poses[1], X);
+          cost[s] += (p0 && pj) ? (*p0 - v0.uv[k]).squaredNorm() + (*pj - uvj).squaredNorm() : 1e12;
+        }
+      }
+      (*swap)[reg[j]] = cost[1] < cost[0] ? 1 : 0;
+    }
+  }
+
+  // PnP RANSAC of camera c on the triangulated items it sees; a 2-marker
+  // wand's markers enter with both assignments.
+  bool Resect(int c) {
+    const Camera& cam = cameras_[c];
+    std::vector<cv::Point3d> obj;
+    std::vector<cv::Point2d> img;
+    std::vector<Eigen::Vector2d> pix;
+    std::vector<Eigen::Vector3d> pts;
+    for (size_t i = 0; i < items_.size(); ++i) {
+      if (!have_X_[i]) continue;
+      const RegistrationView* v = ViewOf(items_[i], c);
+      if (!v) continue;
+      const int nk = static_cast<int>(X_[i].size());
+      const bool amb = !items_[i].is_point && opt_.labels_ambiguous && nk == 2;
+      for (int k = 0; k < nk; ++k) {
+        for (int h = 0; h < (amb ? 2 : 1); ++h) {
+          const Eigen::Vector2d& uv = v->uv[h ? nk - 1 - k : k];
+          const auto ray = cam.CamFromImg(uv);
+          if (!ray || !(ray->z() > 0.05)) continue;
+          const Eigen::Vector3d& X = X_[i][k];
+          obj.emplace_back(X.x(), X.y(), X.z());
+          img.emplace_back(ray->x() / ray->z(), ray->y() / ray->z());
+          pix.push_back(uv);
+          pts.push_back(X);
+        }
+      }
+    }
+    if (static_cast<int>(obj.size()) < std::max(6, opt_.min_resection_inliers)) return false;
+    cv::Mat rvec, tvec, inliers;
+    const double thr = opt_.ransac_sigmas * std::max(opt_.pixel_sigma, 0.3) / cam.MeanFocal();
+    bool ok = false;
+    try {
+      ok = cv::solvePnPRansac(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec,
+                              false, 2000, thr, 0.999, inliers, cv::SOLVEPNP_EPNP);
+    } catch (const cv::Exception&) {
+      ok = false;
+    }
+    if (!ok || inliers.rows < opt_.min_resection_inliers) return false;
+    // Refined on the inliers (Levenberg-Marquardt in OpenCV).
+    std::vector<cv::Point3d> obj_in;
+    std::vector<cv::Point2d> img_in;
+    for (int r = 0; r < inliers.rows; ++r) {
+      obj_in.push_back(obj[inliers.at<int>(r)]);
+      img_in.push_back(img[inliers.at<int>(r)]);
+    }
+    try {
+      cv::solvePnPRefineLM(obj_in, img_in, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec);
+    } catch (const cv::Exception&) {
+    }
+    cv::Mat Rm;
+    cv::Rodrigues(rvec, Rm);
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t;
+    for (int i = 0; i < 3; ++i) {
+      t[i] = tvec.at<double>(i);
+      for (int j = 0; j < 3; ++j) R(i, j) = Rm.at<double>(i, j);
+    }
+    const Rigid3d pose(R, t);
+    // Inliers in pixels (the model's own projection), a final check.
+    int good = 0;
+    const double gate = opt_.ransac_sigmas * std::max(opt_.pixel_sigma, 0.3);
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const auto p = Project(cam, pose, pts[i]);
+      if (p && (pose * pts[i]).z() > 0 && (*p - pix[i]).norm() < gate) ++good;
+    }
+    if (good < opt_.min_resection_inliers) return false;
+    pose_[c] = pose;
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "incremental: resection on %d markers and points (%d inliers)",
+                  static_cast<int>(obj.size()), good);
+    how_[c] = buf;
+    return true;
+  }
+
+  const std::vector<Camera>& cameras_;
+  const std::vector<RegistrationItem>& items_;
+  const std::vector<double>& offsets_;
+  const RegistrationOptions& opt_;
+  const int m_;
+  std::vector<std::optional<Rigid3d>> pose_;  // cam_from_origin
+  std::vector<std::string> how_;
+  std::vector<std::vector<Eigen::Vector3d>> X_;  // per item, per marker (origin frame)
+  std::vector<char> have_X_;
+  std::vector<std::vector<char>> swap_;  // per item, per view: 2-marker labels swapped
+  bool scaled_ = false;
+};
+
+}  // namespace
+
+RegistrationResult RegisterCameras(const std::vector<Camera>& cameras,
+                                   const std::vector<RegistrationItem>& items,
+                                   const std::vector<double>& offsets, int reference,
+                                   const std::vector<std::optional<Rigid3d>>& poses,
+                                   const RegistrationOptions& options) {
+  RegistrationResult out;
+  out.cam_from_ref = poses;
+  out.how.assign(cameras.size(), "");
+  Registrar reg(cameras, items, offsets, options);
+  reg.poses() = poses;
+  // The given poses carry the wand's scale (the vision graph's pairs).
+  const bool given_scaled = reg.NumRegistered() >= 2;
+  if (!given_scaled && !reg.Seed()) {
+    out.why = "no camera pair shares enough correspondences for a two-view start";
+    return out;
+  }
+  for (;;) {
+    reg.Triangulate();
+    if (!reg.AddOne()) break;
+  }
+  const auto& p = reg.poses();
+  if (!p[reference]) {
+    out.why = "the reference camera " + std::to_string(reference) +
+              " could not be registered (it shares too little with the others)";
+    return out;
+  }
+  // Into the reference camera's frame.
+  const Rigid3d origin_from_ref = p[reference]->Inverse();
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    if (!p[c] || poses[c]) continue;
+    out.cam_from_ref[c] = *p[c] * origin_from_ref;
+    out.how[c] = reg.how()[c];
+  }
+  if (!given_scaled) {
+    // A seed replaces the given poses (only the reference's, the identity).
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      if (p[c]) out.cam_from_ref[c] = *p[c] * origin_from_ref;
+      else out.cam_from_ref[c] = std::nullopt;
+      out.how[c] = reg.how()[c];
+    }
+  }
+  out.scaled = given_scaled || reg.scaled();
+  return out;
+}
+
+}  // namespace vsn
