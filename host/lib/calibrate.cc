@@ -626,6 +626,60 @@ int RecoverCameras(const CalibrateOptions& opt, const WandObservations& full_vie
   return n;
 }
 
+// "; shares 4 whole-wand frames with cam3 and 2 with cam1: wave where cam2
+// and cam3 both see the wand (4 frames, need about 6)" for a camera left out.
+std::string Advice(const CalibrationResult& R, int c, int nm) {
+  const int m = R.num_cameras;
+  if (R.common_frames.rows() != m) return "";
+  std::vector<std::pair<int, int>> partners;  // (-frames, camera)
+  for (int o = 0; o < m; ++o)
+    if (o != c && R.common_frames(c, o) > 0) partners.emplace_back(-R.common_frames(c, o), o);
+  std::sort(partners.begin(), partners.end());
+  // a resection needs about 12 marker correspondences with the others
+  const int need = (12 + nm - 1) / nm;
+  const std::string name = "cam" + std::to_string(c);
+  if (partners.empty())
+    return "; it shares no whole-wand frame with another camera: wave where " + name +
+           " and a neighbour both see the whole wand (need about " + std::to_string(need) +
+           " frames)";
+  std::string s = "; shares";
+  for (size_t i = 0; i < partners.size() && i < 3; ++i)
+    s += (i ? (i + 1 == std::min<size_t>(3, partners.size()) ? " and " : ", ") : " ") +
+         std::to_string(-partners[i].first) + (i ? "" : " whole-wand frames") + " with cam" +
+         std::to_string(partners[i].second);
+  // The link to the calibrated cameras is what is missing.
+  int best = -1, n = 0;
+  for (int o = 0; o < m; ++o)
+    if (o != c && R.cameras[o].calibrated && (best < 0 || R.common_frames(c, o) > n)) {
+      best = o;
+      n = R.common_frames(c, o);
+    }
+  if (best < 0) {
+    best = partners[0].second;
+    n = -partners[0].first;
+  }
+  s += ": wave where " + name + " and cam" + std::to_string(best) + " both see the wand (" +
+       std::to_string(n) + " frames, need about " + std::to_string(std::max(need, n + 1)) + ")";
+  return s;
+}
+
+// Observations whose marker does not project (behind its camera, e.g. a
+// view left out of a frame's triangulation) leave before a solve.
+void DropUnprojectable(BundleState* st) {
+  for (BundleObservation& o : st->obs)
+    if (st->Used(o) && !Predict(*st, o)) o.inlier = false;
+}
+
+bool SolveChecked(const BundleOptions& options, BundleState* st, BundleSummary* summary) {
+  DropUnprojectable(st);
+  return SolveBundle(options, st, summary);
+}
+
+BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma);
+bool SolveRobust(const CalibrateOptions& opt, double sigma, BundleState* st, BundleSummary* bs) {
+  return SolveChecked(RobustOptions(opt, sigma), st, bs);
+}
+
 BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma) {
   BundleOptions b;
   b.loss = opt.robust_loss;
@@ -663,7 +717,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     return false;
   }
   StageTimer timer(&R, opt.verbose);
-  const int ref = opt.reference_camera;
+  int ref = opt.reference_camera;
 
   // ---- 3. vision graph, Dijkstra, chained poses ----
   const VisionGraph graph = BuildVisionGraph(m, pairs, opt.graph);
@@ -702,6 +756,17 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
         if (!rr.cam_from_ref[c]) R.cameras[c].init.clear();
       }
       initial = rr.cam_from_ref;
+      if (rr.reference != ref) {
+        if (opt.verbose)
+          std::fprintf(stderr,
+                       "calibrate: reference camera %d could not be registered; cam%d is the "
+                       "reference instead\n",
+                       ref, rr.reference);
+        ref = rr.reference;
+        R.reference_camera = ref;
+        R.cameras[ref].init = "reference camera (cam" + std::to_string(opt.reference_camera) +
+                              " could not be registered)";
+      }
     } else if (opt.verbose) {
       std::fprintf(stderr, "calibrate: incremental registration: %s\n", rr.why.c_str());
     }
@@ -771,6 +836,9 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
       st.frames[i].active = frame_init[i];
       n_init += frame_init[i] ? 1 : 0;
     }
+    if (opt.verbose)
+      std::fprintf(stderr, "calibrate: %zu of %zu frames seen whole by >= 2 cameras triangulated "
+                   "within %.0f %% of the wand length\n", n_init, n_multi, 100 * tol);
     if (n_init >= std::min<size_t>(n_multi, std::max<size_t>(20, n_multi / 3))) break;
   }
   // Observations of the full views (of every frame: frames not yet
@@ -829,6 +897,45 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   const BlobIndex blob_index(ds.blobs);
   // The robust loss's scale from the data: the residuals at the start.
   double sigma = InitialSigma(st);
+  // Frames not in the problem (held out of the first pass, failed before, or
+  // seen by a camera registered since), triangulated with the current poses,
+  // gated by their own predicted length uncertainty; frames seen whole by
+  // one camera placed from it and the others' blobs; points again.
+  auto reinit_frames = [&](const std::vector<char>& held) {
+    const double gate = std::max(opt.partial_gate_px, opt.partial_gate_sigmas * sigma);
+    std::vector<std::vector<Eigen::Vector2d>> others(m);
+    for (size_t i = 0; i < frames.size(); ++i) {
+      if (frame_init[i] && !held[i] && st.frames[i].active) continue;
+      std::vector<View> views;
+      for (const View& v : frames[i].second)
+        if (st.camera_active[v.camera]) views.push_back(v);
+      if (views.size() >= 2) {
+        if (full_views.labels_ambiguous && nm == 2) {
+          // the observations follow the labels resolved with the current poses
+          ResolveTwoMarkerLabels(st, &views);
+          for (BundleObservation& o : st.obs) {
+            if (o.frame_index != static_cast<int>(i) || o.partial) continue;
+            for (const View& v : views)
+              if (v.camera == o.camera) o.uv = v.uv[o.marker];
+          }
+        }
+        frame_init[i] = InitFrame(st, views, opt.init_length_tol, std::max(sigma, 0.05),
+                                  opt.length_chi2, &st.frames[i]);
+      } else if (views.size() == 1 && opt.use_partial) {
+        for (int c = 0; c < m; ++c) {
+          others[c].clear();
+          if (c == views[0].camera) continue;
+          const auto [b, e] = blob_index.Find(frames[i].first, c);
+          for (size_t k = b; k < e; ++k) others[c].push_back(blob_index[k].uv);
+        }
+        frame_init[i] = InitFrameOneView(st, views[0], others.data(), gate, &st.frames[i]);
+      } else {
+        frame_init[i] = 0;
+      }
+      st.frames[i].active = frame_init[i];
+    }
+    init_points(std::max(3.0 * opt.outlier_sigmas * sigma, 3 * opt.outlier_floor_px));
+  };
   for (int pass = 0; pass < std::max(1, opt.robust_passes); ++pass) {
     UpdateActivity(opt, &st);
     if (st.NumActiveFrames() == 0) break;
@@ -852,43 +959,14 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
       }
     }
     BundleSummary bs;
-    if (!SolveBundle(RobustOptions(opt, sigma), &st, &bs)) {
+    if (!SolveRobust(opt, sigma, &st, &bs)) {
       R.why = bs.why;
       break;
     }
     if (opt.verbose)
       std::fprintf(stderr, "calibrate: robust pass %d: %s\n", pass + 1, bs.report.c_str());
     sigma = RejectOutliers(opt, &st);
-    if (pass == 0) {
-      // Held-out frames and frames that failed the first triangulation,
-      // triangulated with the refined poses, gated by their own predicted
-      // length uncertainty; frames seen whole by one camera placed from it
-      // and the others' blobs; points again.
-      const double gate = std::max(opt.partial_gate_px, opt.partial_gate_sigmas * sigma);
-      std::vector<std::vector<Eigen::Vector2d>> others(m);
-      for (size_t i = 0; i < frames.size(); ++i) {
-        if (frame_init[i] && !held[i]) continue;
-        std::vector<View> views;
-        for (const View& v : frames[i].second)
-          if (st.camera_active[v.camera]) views.push_back(v);
-        if (views.size() >= 2) {
-          frame_init[i] = InitFrame(st, views, opt.init_length_tol, std::max(sigma, 0.05),
-                                    opt.length_chi2, &st.frames[i]);
-        } else if (views.size() == 1 && opt.use_partial) {
-          for (int c = 0; c < m; ++c) {
-            others[c].clear();
-            if (c == views[0].camera) continue;
-            const auto [b, e] = blob_index.Find(frames[i].first, c);
-            for (size_t k = b; k < e; ++k) others[c].push_back(blob_index[k].uv);
-          }
-          frame_init[i] = InitFrameOneView(st, views[0], others.data(), gate, &st.frames[i]);
-        } else {
-          frame_init[i] = 0;
-        }
-        st.frames[i].active = frame_init[i];
-      }
-      init_points(std::max(3.0 * opt.outlier_sigmas * sigma, 3 * opt.outlier_floor_px));
-    }
+    if (pass == 0) reinit_frames(held);
     sigma = RejectOutliers(opt, &st);
     if (pass == 0 && opt.use_partial) {
       const double gate = std::max(opt.partial_gate_px, opt.partial_gate_sigmas * sigma);
@@ -912,7 +990,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
         std::fprintf(stderr, "calibrate: %d camera(s) re-initialised by resection\n", fixed);
       UpdateActivity(opt, &st);
       BundleSummary bs;
-      if (SolveBundle(RobustOptions(opt, sigma), &st, &bs)) sigma = RejectOutliers(opt, &st);
+      if (SolveRobust(opt, sigma, &st, &bs)) sigma = RejectOutliers(opt, &st);
       timer.Done("resection");
     }
   }
@@ -921,9 +999,11 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   // survived): registered again on what the others triangulate, one pass.
   if (opt.register_incrementally && st.NumActiveFrames() > 0) {
     if (RecoverCameras(opt, full_views, ds, initial, sigma, &st, &R) > 0) {
+      reinit_frames(std::vector<char>(frames.size(), 0));
+      sigma = RejectOutliers(opt, &st);
       UpdateActivity(opt, &st);
       BundleSummary bs;
-      if (SolveBundle(RobustOptions(opt, sigma), &st, &bs)) sigma = RejectOutliers(opt, &st);
+      if (SolveRobust(opt, sigma, &st, &bs)) sigma = RejectOutliers(opt, &st);
       UpdateActivity(opt, &st);
       timer.Done("recovery");
     }
@@ -943,7 +1023,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     fo.use_ceres = opt.ceres_ba;
     fo.verbose = opt.verbose;
     BundleSummary bs;
-    final_ok = SolveBundle(fo, &st, &bs);
+    final_ok = SolveChecked(fo, &st, &bs);
     // Outliers once more at the solution; when the inlier set changes the
     // final pass runs again on the new set.
     if (final_ok) {
@@ -955,7 +1035,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
         changed = before[i] != static_cast<char>(st.obs[i].inlier);
       if (changed) {
         UpdateActivity(opt, &st);
-        final_ok = SolveBundle(fo, &st, &bs);
+        final_ok = SolveChecked(fo, &st, &bs);
       }
     }
     if (!final_ok) R.why = bs.why;
@@ -997,6 +1077,10 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
       cc.calibrated = true;
     }
   }
+  // What to do about each camera left out: whom it shares whole-wand frames
+  // with, and where to wave.
+  for (int c = 0; c < m; ++c)
+    if (!R.cameras[c].calibrated) R.cameras[c].reason += Advice(R, c, nm);
   // Reasons for cameras with no full-wand frames at all are more telling.
   {
     std::vector<int> full_frames(m, 0);

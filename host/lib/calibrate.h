@@ -49,7 +49,8 @@ struct CalibrateOptions {
                                // length's own predicted variance (far frames are uncertain)
   bool register_incrementally = true;  // cameras the vision graph does not reach: seed pair
                                        // and resection (registration.h)
-  double assumed_sigma_px = 1.0;       // pixel noise assumed before it is estimated (px)
+  double assumed_sigma_px = 2.0;       // pixel noise assumed before it is estimated (px; RANSAC
+                                       // thresholds of the registration: generous)
   bool use_partial = true;       // label partially seen wands by projection and use them
   double partial_gate_px = 3.0;  // gate for assigning a blob to a projected marker, at least (px)
   double partial_gate_sigmas = 6.0;  // ... and this many estimated pixel sigmas

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <tuple>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -54,6 +56,62 @@ class Registrar {
   }
 
   // Step 1: the best-conditioned pair; false when no pair qualifies.
+  // The pairs that can seed, most inlier correspondences first.
+  std::vector<std::pair<int, int>> SeedCandidates(int max_candidates) {
+    std::vector<std::tuple<int, int, int>> all;  // (-n, a, b)
+    for (int a = 0; a < m_; ++a)
+      for (int b = a + 1; b < m_; ++b) {
+        Rigid3d pose;
+        const int n = TwoView(a, b, &pose);
+        if (n >= opt_.min_seed_inliers) all.emplace_back(-n, a, b);
+      }
+    std::sort(all.begin(), all.end());
+    std::vector<std::pair<int, int>> out;
+    for (size_t i = 0; i < all.size() && static_cast<int>(i) < max_candidates; ++i)
+      out.emplace_back(std::get<1>(all[i]), std::get<2>(all[i]));
+    return out;
+  }
+
+  // Starts from the pair (a, b).
+  void SeedWith(int a, int b) {
+    Rigid3d pose;
+    const int n = TwoView(a, b, &pose);
+    std::fill(pose_.begin(), pose_.end(), std::nullopt);
+    std::fill(how_.begin(), how_.end(), std::string());
+    scaled_ = false;
+    pose_[a] = Rigid3d();
+    pose_[b] = pose;
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "incremental: seed pair %d-%d (%d inlier correspondences)", a,
+                  b, n);
+    how_[a] = how_[b] = buf;
+  }
+
+  // Median reprojection error (px) of the triangulated items in the
+  // registered cameras: a wrong seed or resection shows here.
+  double MedianResidual() const {
+    std::vector<double> d;
+    for (size_t i = 0; i < items_.size(); ++i) {
+      if (!have_X_[i]) continue;
+      const RegistrationItem& it = items_[i];
+      const int nk = static_cast<int>(X_[i].size());
+      for (size_t v = 0; v < it.views.size(); ++v) {
+        const int c = it.views[v].camera;
+        if (!pose_[c]) continue;
+        for (int k = 0; k < nk; ++k) {
+          const auto p = Project(cameras_[c], *pose_[c], X_[i][k]);
+          const bool sw = v < swap_[i].size() && swap_[i][v];
+          d.push_back(p ? (*p - it.views[v].uv[sw ? nk - 1 - k : k]).norm() : 1e6);
+        }
+      }
+    }
+    if (d.empty()) return HUGE_VAL;
+    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+    return d[d.size() / 2];
+  }
+
+  // The pair with most inlier correspondences (the reference camera is only
+  // the gauge: it is resected like any other when not in the seed).
   bool Seed() {
     int best_a = -1, best_b = -1, best_n = 0;
     Rigid3d best_pose;
@@ -111,20 +169,84 @@ class Registrar {
       }
       have_X_[i] = ok ? 1 : 0;
     }
-    if (scaled_) return;
+    if (!scaled_) scaled_ = Rescale();
+  }
+
+  // A robust bundle adjustment of the registered cameras with every
+  // triangulated marker and point as a free point (the origin camera held;
+  // the wand's scale restored after): the next resection starts from
+  // refined geometry, as in COLMAP's incremental mapper. Skipped on large
+  // problems (registration then only adds a few cameras to a strong graph).
+  void Refine(int origin) {
+    BundleState st;
+    st.cameras = cameras_;
+    st.reference = origin;
+    st.offsets = {0.0};
+    st.cam_from_ref.assign(m_, Rigid3d());
+    st.camera_active.assign(m_, 0);
+    for (int c = 0; c < m_; ++c)
+      if (pose_[c]) {
+        st.cam_from_ref[c] = *pose_[c];
+        st.camera_active[c] = 1;
+      }
+    std::vector<std::pair<int, int>> owner;  // (item, marker) of each point
+    for (size_t i = 0; i < items_.size(); ++i) {
+      if (!have_X_[i]) continue;
+      const RegistrationItem& it = items_[i];
+      const int nk = static_cast<int>(X_[i].size());
+      for (int k = 0; k < nk; ++k) {
+        WandFrame f;
+        f.is_point = true;
+        f.point = X_[i][k];
+        const int fi = static_cast<int>(st.frames.size());
+        st.frames.push_back(f);
+        owner.emplace_back(static_cast<int>(i), k);
+        for (size_t v = 0; v < it.views.size(); ++v) {
+          if (!pose_[it.views[v].camera]) continue;
+          BundleObservation o;
+          o.frame_index = fi;
+          o.camera = it.views[v].camera;
+          o.marker = 0;
+          const bool sw = v < swap_[i].size() && swap_[i][v];
+          o.uv = it.views[v].uv[sw ? nk - 1 - k : k];
+          st.obs.push_back(o);
+        }
+      }
+    }
+    if (st.frames.empty() || st.frames.size() > 20000) return;
+    for (const BundleObservation& o : st.obs)
+      if (!Predict(st, o)) return;  // a point behind a camera: leave the start as it is
+    BundleOptions bo;
+    bo.loss = LossKind::kHuber;
+    bo.loss_scale_px = 2 * opt_.pixel_sigma;
+    bo.max_iterations = 25;
+    bo.function_tolerance = bo.gradient_tolerance = bo.parameter_tolerance = 1e-8;
+    bo.num_threads = 1;
+    BundleSummary summary;
+    if (!SolveBundle(bo, &st, &summary)) return;
+    for (int c = 0; c < m_; ++c)
+      if (pose_[c]) pose_[c] = st.cam_from_ref[c];
+    for (size_t f = 0; f < st.frames.size(); ++f)
+      X_[owner[f].first][owner[f].second] = st.frames[f].point;
+    if (scaled_) Rescale();
+  }
+
+  // The reconstruction scaled so that the median wand length is the wand's;
+  // false when no wand frame is triangulated.
+  bool Rescale() {
     std::vector<double> lengths;
     for (size_t i = 0; i < items_.size(); ++i)
       if (have_X_[i] && !items_[i].is_point) lengths.push_back((X_[i].back() - X_[i][0]).norm());
-    if (lengths.empty()) return;
+    if (lengths.empty()) return false;
     std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
     const double median = lengths[lengths.size() / 2];
-    if (!(median > 0)) return;
+    if (!(median > 0)) return false;
     const double s = offsets_.back() / median;
     for (auto& p : pose_)
       if (p) p->translation *= s;
     for (size_t i = 0; i < items_.size(); ++i)
       for (auto& x : X_[i]) x *= s;
-    scaled_ = true;
+    return true;
   }
 
   // Step 3: adds the best resectable camera; false when none.
@@ -142,13 +264,92 @@ class Registrar {
       (void)neg;
       if (Resect(c)) return true;
     }
-    return false;
+    return AddByPair();
+  }
+
+  // No camera can be resected (too few frames seen by it and two registered
+  // cameras): the unregistered camera with the best two-view link to a
+  // registered one, its pose composed through that camera and scaled by the
+  // wand frames the two share (eq. 9 on the pair).
+  bool AddByPair() {
+    int best_c = -1, best_r = -1, best_n = 0;
+    Rigid3d best_pose;
+    for (int c = 0; c < m_; ++c) {
+      if (pose_[c]) continue;
+      for (int r = 0; r < m_; ++r) {
+        if (!pose_[r]) continue;
+        Rigid3d c_from_r;
+        const int n = TwoView(r, c, &c_from_r);
+        if (n < opt_.min_seed_inliers || n <= best_n) continue;
+        const double s = PairScale(r, c, c_from_r);
+        if (!(s > 0)) continue;
+        best_n = n;
+        best_c = c;
+        best_r = r;
+        best_pose = Rigid3d(c_from_r.rotation, s * c_from_r.translation);
+      }
+    }
+    if (best_c < 0) return false;
+    pose_[best_c] = best_pose * *pose_[best_r];
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "incremental: pair %d-%d (%d inlier correspondences)", best_r,
+                  best_c, best_n);
+    how_[best_c] = buf;
+    return true;
+  }
+
+  // Scale of a unit-baseline pose of c relative to r from the wand frames
+  // both see whole (median length); 0 when none.
+  double PairScale(int r, int c, const Rigid3d& c_from_r) const {
+    const int nm = static_cast<int>(offsets_.size());
+    std::vector<double> lengths;
+    const std::vector<const Camera*> cams = {&cameras_[r], &cameras_[c]};
+    const std::vector<Rigid3d> poses = {Rigid3d(), c_from_r};
+    for (const RegistrationItem& it : items_) {
+      if (it.is_point) continue;
+      const RegistrationView* vr = ViewOf(it, r);
+      const RegistrationView* vc = ViewOf(it, c);
+      if (!vr || !vc) continue;
+      const bool amb = opt_.labels_ambiguous && nm == 2;
+      double best_cost = HUGE_VAL, best_len = 0;
+      for (int h = 0; h < (amb ? 2 : 1); ++h) {
+        double cost = 0;
+        std::vector<Eigen::Vector3d> X(nm);
+        bool ok = true;
+        for (int k = 0; k < nm && ok; ++k) {
+          const Eigen::Vector2d& uc = vc->uv[h ? nm - 1 - k : k];
+          ok = TriangulatePoint(cams, poses, {vr->uv[k], uc}, &X[k], 2);
+          if (!ok) break;
+          const auto p0 = Project(*cams[0], poses[0], X[k]);
+          const auto p1 = Project(*cams[1], poses[1], X[k]);
+          ok = p0 && p1 && X[k].z() > 0 && (poses[1] * X[k]).z() > 0;
+          if (ok) cost += (*p0 - vr->uv[k]).squaredNorm() + (*p1 - uc).squaredNorm();
+        }
+        if (ok && cost < best_cost) {
+          best_cost = cost;
+          best_len = (X[nm - 1] - X[0]).norm();
+        }
+      }
+      if (best_len > 0) lengths.push_back(best_len);
+    }
+    if (lengths.empty()) return 0;
+    std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+    const double med = lengths[lengths.size() / 2];
+    return med > 0 ? offsets_.back() / med : 0;
   }
 
  private:
   // Inlier correspondences of the pair's essential matrix (0 when it fails),
   // and the pose of b relative to a (|t| = 1).
   int TwoView(int a, int b, Rigid3d* b_from_a) {
+    const auto key = std::make_pair(a, b);
+    auto it = two_view_.find(key);
+    if (it == two_view_.end())
+      it = two_view_.emplace(key, std::make_pair(TwoViewUncached(a, b, b_from_a), *b_from_a)).first;
+    *b_from_a = it->second.second;
+    return it->second.first;
+  }
+  int TwoViewUncached(int a, int b, Rigid3d* b_from_a) {
     const int nm = static_cast<int>(offsets_.size());
     std::vector<Eigen::Vector3d> xa, xb;
     std::vector<int> wand_corr;  // 1: a wand correspondence
@@ -173,7 +374,7 @@ class Registrar {
     RansacOptions ro;
     const double fa = cameras_[a].MeanFocal(), fb = cameras_[b].MeanFocal();
     ro.max_error = opt_.ransac_sigmas * opt_.pixel_sigma * std::sqrt(1 / (fa * fa) + 1 / (fb * fb));
-    ro.max_trials = 5000;
+    ro.max_trials = 2000;
     ro.seed = opt_.seed;
     const RelativePoseResult rp = EstimateRelativePose(xa, xb, ro);
     if (!rp.ok) return 0;
@@ -283,7 +484,14 @@ class Registrar {
       const auto p = Project(cam, pose, pts[i]);
       if (p && (pose * pts[i]).z() > 0 && (*p - pix[i]).norm() < gate) ++good;
     }
-    if (good < opt_.min_resection_inliers) return false;
+    // Most of the distinct correspondences must agree (a 2-marker wand's
+    // wrong assignments are half of the candidates).
+    int distinct = static_cast<int>(pts.size());
+    for (size_t i = 0; i < items_.size(); ++i)
+      if (have_X_[i] && ViewOf(items_[i], c) && !items_[i].is_point && opt_.labels_ambiguous &&
+          X_[i].size() == 2)
+        distinct -= 2;
+    if (good < opt_.min_resection_inliers || good < 0.6 * distinct) return false;
     pose_[c] = pose;
     char buf[128];
     std::snprintf(buf, sizeof buf, "incremental: resection on %d markers and points (%d inliers)",
@@ -303,6 +511,7 @@ class Registrar {
   std::vector<char> have_X_;
   std::vector<std::vector<char>> swap_;  // per item, per view: 2-marker labels swapped
   bool scaled_ = false;
+  std::map<std::pair<int, int>, std::pair<int, Rigid3d>> two_view_;  // TwoView cache
 };
 
 }  // namespace
@@ -319,19 +528,63 @@ RegistrationResult RegisterCameras(const std::vector<Camera>& cameras,
   reg.poses() = poses;
   // The given poses carry the wand's scale (the vision graph's pairs).
   const bool given_scaled = reg.NumRegistered() >= 2;
-  if (!given_scaled && !reg.Seed()) {
-    out.why = "no camera pair shares enough correspondences for a two-view start";
-    return out;
-  }
-  for (;;) {
-    reg.Triangulate();
-    if (!reg.AddOne()) break;
+  int origin = reference;
+  auto grow = [&reg, &origin]() {
+    for (;;) {
+      reg.Triangulate();
+      reg.Refine(origin);
+      reg.Triangulate();
+      if (!reg.AddOne()) break;
+    }
+  };
+  if (given_scaled) {
+    grow();
+  } else {
+    // Several seeds, each grown: the one that registers most cameras with
+    // the smallest median reprojection error wins (a two-view start from a
+    // few noisy frames can be the wrong one of its twisted pairs).
+    const auto seeds = reg.SeedCandidates(3);
+    if (seeds.empty()) {
+      out.why = "no camera pair shares enough correspondences for a two-view start";
+      return out;
+    }
+    int best = -1, best_n = 0;
+    double best_med = HUGE_VAL;
+    for (size_t k = 0; k < seeds.size(); ++k) {
+      reg.SeedWith(seeds[k].first, seeds[k].second);
+      origin = seeds[k].first;
+      grow();
+      const int n = reg.NumRegistered();
+      const double med = reg.MedianResidual();
+      const bool sane = med < 3 * options.ransac_sigmas * options.pixel_sigma;
+      if (sane && (n > best_n || (n == best_n && med < best_med))) {
+        best = static_cast<int>(k);
+        best_n = n;
+        best_med = med;
+      }
+    }
+    if (best < 0) {
+      out.why = "no two-view start gives a consistent reconstruction";
+      return out;
+    }
+    reg.SeedWith(seeds[best].first, seeds[best].second);
+    origin = seeds[best].first;
+    grow();
   }
   const auto& p = reg.poses();
+  out.reference = reference;
   if (!p[reference]) {
-    out.why = "the reference camera " + std::to_string(reference) +
-              " could not be registered (it shares too little with the others)";
-    return out;
+    // The gauge moves to the first registered camera (a seed never holds
+    // given poses, so nothing else changes).
+    out.reference = -1;
+    for (size_t c = 0; c < cameras.size() && out.reference < 0; ++c)
+      if (p[c]) out.reference = static_cast<int>(c);
+    if (given_scaled || out.reference < 0) {
+      out.why = "the reference camera " + std::to_string(reference) +
+                " could not be registered (it shares too little with the others)";
+      return out;
+    }
+    reference = out.reference;
   }
   // Into the reference camera's frame.
   const Rigid3d origin_from_ref = p[reference]->Inverse();

@@ -43,7 +43,7 @@ struct RegistrationOptions {
   double pixel_sigma = 1.0;      // assumed pixel noise (px): sets the RANSAC thresholds
   double ransac_sigmas = 4.0;    // RANSAC thresholds in sigmas
   int min_seed_inliers = 10;     // a seed pair needs at least this many inlier correspondences
-  int min_resection_inliers = 8; // a resection needs at least this many inliers
+  int min_resection_inliers = 10;  // a resection needs at least this many inliers (and 60 %)
   double min_seed_parallax_deg = 1.0;  // median triangulation angle of the seed pair, at least
   bool labels_ambiguous = false;  // 2-marker wand: A/B not matched across a frame's views
   uint64_t seed = 1;              // RANSAC seed (reproducible)
@@ -55,6 +55,8 @@ struct RegistrationResult {
   std::vector<std::optional<Rigid3d>> cam_from_ref;
   std::vector<std::string> how;  // per newly registered camera, how ("" for given ones)
   bool scaled = false;           // the scale comes from triangulated wand frames
+  int reference = -1;            // the gauge camera: the given one, or (when it could not be
+                                 // registered after a seed) the first registered camera
   std::string why;               // when the reference camera could not be registered
 };
 
