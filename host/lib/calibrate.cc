@@ -658,6 +658,9 @@ std::string Advice(const CalibrationResult& R, int c, int nm) {
     best = partners[0].second;
     n = -partners[0].first;
   }
+  if (n == 0)
+    return s + ": wave where " + name + " and a calibrated camera both see the whole wand (need "
+               "about " + std::to_string(need) + " frames)";
   s += ": wave where " + name + " and cam" + std::to_string(best) + " both see the wand (" +
        std::to_string(n) + " frames, need about " + std::to_string(std::max(need, n + 1)) + ")";
   return s;

@@ -84,6 +84,17 @@ void test_disconnected(void **) {
   vsn::CalibrateOptions opt;
   vsn::CalibrationResult r;
   std::string err;
+  // The frames link the two components: incremental registration brings
+  // cameras 2 and 3 in by resection (their initial pose says so).
+  assert_true(vsn::CalibrateFromPairs(sim.dataset, views, kept, opt, &r, &err));
+  assert_true(r.all_calibrated);
+  for (int c : {2, 3}) {
+    std::printf("cam%d: %s\n", c, r.cameras[c].init.c_str());
+    assert_true(r.cameras[c].init.find("incremental") != std::string::npos);
+  }
+  assert_true(calibtest::Max(calibtest::CentreErrorsInRef(r, sim)) < 1e-6);
+  // Without it, the paper's method alone: the components are reported.
+  opt.register_incrementally = false;
   assert_true(vsn::CalibrateFromPairs(sim.dataset, views, kept, opt, &r, &err));
   assert_true(r.usable);
   assert_false(r.all_calibrated);
