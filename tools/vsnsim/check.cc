@@ -79,5 +79,18 @@ std::string Coverage::Summary(int min_pair_frames) const {
   return out;
 }
 
+std::string Coverage::PairTable() const {
+  std::string out = "pairs (common full-wand frames):";
+  bool any = false;
+  for (int a = 0; a < num_cameras; ++a)
+    for (int b = a + 1; b < num_cameras; ++b) {
+      if (Pair(a, b) == 0) continue;
+      out += (any ? ", " : " ") + std::to_string(a) + "-" + std::to_string(b) + " " +
+             std::to_string(Pair(a, b));
+      any = true;
+    }
+  return out + (any ? "\n" : " none\n");
+}
+
 }  // namespace sim
 }  // namespace vsn

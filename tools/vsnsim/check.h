@@ -20,6 +20,8 @@ struct Coverage {
   bool Connected(int min_pair_frames) const;
   // One line per camera and a closing line on connectivity.
   std::string Summary(int min_pair_frames) const;
+  // "pairs (common full-wand frames): 0-1 14, 0-2 2, ..." over the pairs sharing any.
+  std::string PairTable() const;
 };
 
 Coverage ComputeCoverage(const Scene& scene, const SimResult& result);

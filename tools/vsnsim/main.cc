@@ -142,6 +142,15 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
+  if (frames >= 0 && !scene.wand_path.empty()) {
+    // An explicit path (sparse, annex, scene files with wand_path) is cut, never extended.
+    if (frames > static_cast<long long>(scene.wand_path.size())) {
+      std::fprintf(stderr, "vsnsim: --frames %lld: the scene's wand_path has %zu frames\n",
+                   frames, scene.wand_path.size());
+      return 1;
+    }
+    scene.wand_path.resize(static_cast<size_t>(frames));
+  }
   if (frames >= 0) scene.num_frames = static_cast<int>(frames);
   if (noise >= 0) scene.imperfections.pixel_noise = noise;
   if (rigid_body > 0) {
@@ -164,7 +173,12 @@ int main(int argc, char** argv) {
                 scene.name.c_str(), scene.cameras.size(), scene.num_frames,
                 result.dataset.blobs.size(), result.dataset.triangle_blobs.size(), secs);
     if (scene.cameras.size() <= 32) {
-      std::fputs(ComputeCoverage(scene, result).Summary(30).c_str(), stdout);
+      const Coverage cov = ComputeCoverage(scene, result);
+      std::fputs(cov.Summary(30).c_str(), stdout);
+      if (scene.cameras.size() <= 16) std::fputs(cov.PairTable().c_str(), stdout);
+      if (!result.dataset.points.empty())
+        std::printf("unpaired points: %zu, %zu observations\n", result.truth.points.size(),
+                    result.dataset.points.size());
     } else {
       std::printf("pair graph (edges with >= 30 common frames): %s\n",
                   ComputeCoverage(scene, result).Connected(30) ? "connected" : "NOT connected");

@@ -1,4 +1,5 @@
 // Built-in scenes: paper8 (the paper's virtual platform) and generated rigs.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -42,10 +43,8 @@ Box Wall(double x0, double y0, double z0, double x1, double y1, double z1) {
   return b;
 }
 
-void DefaultWandAndTriangle(Scene* s) {
-  s->wand.markers = 3;
-  s->wand.L_AB = 0.2;
-  s->wand.L_BC = 0.4;
+// The floor triangle at the centre of the volume's floor.
+void DefaultTriangle(Scene* s) {
   const Eigen::Vector3d c(0.5 * (s->volume_min.x() + s->volume_max.x()),
                           0.5 * (s->volume_min.y() + s->volume_max.y()), s->volume_min.z());
   // E, F, G on a line (spacings 0.4 m and 0.6 m), D off it.
@@ -55,6 +54,13 @@ void DefaultWandAndTriangle(Scene* s) {
   s->triangle.markers.row(2) = (c + Eigen::Vector3d(0.5, -0.3, 0)).transpose();
   s->triangle.markers.row(3) = (c + Eigen::Vector3d(0.0, 0.5, 0)).transpose();
   s->triangle.names = {"E", "F", "G", "D"};
+}
+
+void DefaultWandAndTriangle(Scene* s) {
+  s->wand.markers = 3;
+  s->wand.L_AB = 0.2;
+  s->wand.L_BC = 0.4;
+  DefaultTriangle(s);
 }
 
 void Paper8(Scene* s) {
@@ -203,6 +209,206 @@ void Random(int m, Scene* s) {
   }
 }
 
+// ---- sparse: an easyWand-like wind-tunnel recording ------------------------
+
+// A 2560 x 1600 plumb_bob camera of focal f px with a small distortion.
+Camera SparseCamera(double f, double dcx, double dcy, double k1) {
+  Camera c;
+  c.model = CameraModelId::kPlumbBob;
+  c.width = 2560;
+  c.height = 1600;
+  c.params = {f, f * 1.0008, 1279.5 + dcx, 799.5 + dcy, k1, 0.4 * std::abs(k1), 2e-4, -1e-4, 0.0};
+  return c;
+}
+
+// Four cameras around a 2.0 x 1.2 x 1.0 m test section (x along the flow),
+// each 1.3-1.4 m from the section's axis and aimed at a different part of it
+// (views about 1.0-1.3 m wide), so that a pair sees the whole wand together
+// only where their views overlap.
+void Sparse(Scene* s) {
+  s->name = "sparse";
+  s->volume_min = Eigen::Vector3d(-1.0, -0.6, -0.5);
+  s->volume_max = Eigen::Vector3d(1.0, 0.6, 0.5);
+  struct Spec {
+    Eigen::Vector3d pos, target;
+    double f, dcx, dcy, k1, roll;
+  };
+  const Spec specs[4] = {
+      {{-0.6, -1.3, 0.1}, {-0.6, 0.0, 0.0}, 2650, 12, -7, -0.06, 0.02},
+      {{0.6, -1.25, 0.3}, {0.55, 0.0, 0.0}, 3050, -9, 5, -0.04, -0.03},
+      {{0.2, 1.35, 0.2}, {0.2, 0.0, 0.0}, 3350, 4, 11, -0.05, 0.01},
+      {{-0.35, 0.25, 1.35}, {-0.2, 0.0, 0.0}, 2850, -6, -4, -0.03, 0.04},
+  };
+  for (int i = 0; i < 4; ++i) {
+    SimCamera c;
+    c.name = "cam" + std::to_string(i + 1);
+    c.camera = SparseCamera(specs[i].f, specs[i].dcx, specs[i].dcy, specs[i].k1);
+    c.cam_from_world = LookAt(specs[i].pos, specs[i].target, specs[i].roll);
+    s->cameras.push_back(c);
+  }
+  s->wand.markers = 2;
+  s->wand.L_AB = 0.2896;
+  s->wand.L_BC = 0;
+  s->has_triangle = false;
+  s->num_frames = 100;
+  s->min_range_m = 0.3;
+  s->imperfections = Imperfections();
+  s->imperfections.pixel_noise = 1.5;
+  s->num_points = 300;
+}
+
+// What a camera sees of a wand pose: 0 markers, 1 (partial), all, or -1 when
+// a marker is near the image border (noise could take it out: not used).
+int SeenMarkers(const SceneProjector& proj, const Camera& cam, int c,
+                const std::vector<Eigen::Vector3d>& markers) {
+  const double margin = 20;  // px, > 10 sigma of the noise
+  int n = 0;
+  for (const Eigen::Vector3d& m : markers) {
+    Eigen::Vector2d uv;
+    if (!proj.Project(c, m, &uv)) continue;
+    if (uv.x() < margin || uv.y() < margin || uv.x() > cam.width - 1 - margin ||
+        uv.y() > cam.height - 1 - margin)
+      return -1;
+    ++n;
+  }
+  return n;
+}
+
+// The sparse preset's frames: wand poses drawn at random in the test section
+// (centre uniform, direction uniform) and kept to fill quotas: per camera
+// pair, frames that exactly these two cameras see whole (16, 12, 10, 6, 3, 1,
+// the largest to the pair whose views overlap most), the rest seen whole by
+// exactly one camera (in turn; every other one also partly, one marker, by
+// another). Shuffled. False when the geometry cannot fill them.
+bool SparsePath(Scene* s, std::string* error) {
+  s->wand_path.clear();
+  if (s->num_frames == 0) return true;  // points only
+  const int m = static_cast<int>(s->cameras.size());
+  const SceneProjector proj(*s);
+  const double half = 0.5 * s->wand.Length();
+  // The candidates and what each camera sees of them.
+  struct Candidate {
+    std::vector<Eigen::Vector3d> markers;
+    int first = -1, second = -1;  // the cameras that see it whole (at most 2 kept)
+    int whole = 0, partial = 0;
+  };
+  const int kPool = 60000;
+  std::vector<Candidate> pool;
+  std::vector<int> overlap(static_cast<size_t>(m) * m, 0);
+  for (int64_t k = 0; k < kPool; ++k) {
+    Rng rng(Hash(s->seed, kStreamPreset, 21, static_cast<uint64_t>(k)));
+    Eigen::Vector3d centre, dir;
+    for (int a = 0; a < 3; ++a)
+      centre[a] = rng.Uniform(s->volume_min[a] + half, s->volume_max[a] - half);
+    do {
+      dir = Eigen::Vector3d(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+    } while (dir.norm() > 1 || dir.norm() < 0.1);
+    dir.normalize();
+    Candidate cand;
+    for (double off : s->wand.Offsets()) cand.markers.push_back(centre + (off - half) * dir);
+    bool ambiguous = false;
+    for (int c = 0; c < m && !ambiguous; ++c) {
+      const int n = SeenMarkers(proj, s->cameras[c].camera, c, cand.markers);
+      if (n < 0) ambiguous = true;
+      if (n == s->wand.markers) {
+        (cand.first < 0 ? cand.first : cand.second) = c;
+        ++cand.whole;
+      } else if (n > 0) {
+        ++cand.partial;
+      }
+      if (cand.whole > 2) break;
+    }
+    if (ambiguous || cand.whole < 1 || cand.whole > 2) continue;
+    if (cand.whole == 2) ++overlap[cand.first * m + cand.second];
+    pool.push_back(std::move(cand));
+  }
+  // Quotas: the largest to the pairs that overlap most.
+  std::vector<std::pair<int, int>> pairs;  // (-overlap, a * m + b)
+  for (int a = 0; a < m; ++a)
+    for (int b = a + 1; b < m; ++b) pairs.emplace_back(-overlap[a * m + b], a * m + b);
+  std::sort(pairs.begin(), pairs.end());
+  const int kQuota[] = {16, 12, 10, 6, 3, 1};
+  std::vector<int> pair_quota(static_cast<size_t>(m) * m, 0);
+  int total_pairs = 0;
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    pair_quota[pairs[i].second] = i < 6 ? kQuota[i] : 2;
+    total_pairs += pair_quota[pairs[i].second];
+  }
+  const int singles = s->num_frames - total_pairs;
+  if (singles < 0) {
+    if (error)
+      *error =
+          "preset sparse needs frames >= " + std::to_string(total_pairs) + " (its pair quotas)";
+    return false;
+  }
+  std::vector<int> single_quota(2 * m, 0);  // [camera * 2 + (partly seen by another)]
+  for (int i = 0; i < singles; ++i) ++single_quota[2 * (i % m) + (i % 2)];
+  int missing = s->num_frames;
+  for (Candidate& cand : pool) {
+    int* slot = cand.whole == 2 ? &pair_quota[cand.first * m + cand.second]
+                                : &single_quota[2 * cand.first + (cand.partial > 0 ? 1 : 0)];
+    if (*slot == 0) continue;
+    --*slot;
+    --missing;
+    s->wand_path.push_back(std::move(cand.markers));
+    if (missing == 0) break;
+  }
+  if (missing > 0) {
+    std::string why;
+    for (int a = 0; a < m; ++a) {
+      for (int b = a + 1; b < m; ++b)
+        if (pair_quota[a * m + b] > 0)
+          why += " pair " + std::to_string(a) + "-" + std::to_string(b) + " " +
+                 std::to_string(pair_quota[a * m + b]) + ";";
+      for (int p = 0; p < 2; ++p)
+        if (single_quota[2 * a + p] > 0)
+          why += " camera " + std::to_string(a) + (p ? " with a partial view " : " alone ") +
+                 std::to_string(single_quota[2 * a + p]) + ";";
+    }
+    if (error) *error = "preset sparse: the cameras' views leave frames unfilled:" + why;
+    return false;
+  }
+  Rng order(Hash(s->seed, kStreamPreset, 20));
+  for (int i = static_cast<int>(s->wand_path.size()) - 1; i > 0; --i)
+    std::swap(s->wand_path[i], s->wand_path[static_cast<int>(order.Uniform() * (i + 1))]);
+  return true;
+}
+
+// ---- annex: a ring of 12 plus a camera linked to one ring camera only ------
+
+// The ring (12 cameras, radius 6 m) and, behind two walls at x = 6.5 and 11 m
+// whose doors (|y| < 0.4 m) line up with ring camera 6 only, an annex room
+// x in [11.5, 14], |y| < 1.2 with camera 12 in its corner. The wand spends
+// alternate blocks of 500 frames in the ring's volume and in the annex.
+void Annex(Scene* s) {
+  Ring(12, 6.0, s);
+  s->name = "annex";
+  auto wall = [&](double x) {
+    s->occluders.push_back(Wall(x, -8.0, 0.0, x + 0.1, -0.4, 4.0));
+    s->occluders.push_back(Wall(x, 0.4, 0.0, x + 0.1, 8.0, 4.0));
+  };
+  wall(6.5);
+  wall(11.0);
+  SimCamera c;
+  c.name = "annex";
+  c.camera = PaperCamera();
+  c.cam_from_world = LookAt(Eigen::Vector3d(15.5, 4.5, 2.4), Eigen::Vector3d(12.75, 0, 1.2), 0.0);
+  s->cameras.push_back(c);
+}
+
+void AnnexPath(Scene* s) {
+  Scene annex = *s;  // the annex's volume, another motion
+  annex.volume_min = Eigen::Vector3d(11.5, -1.2, 0.3);
+  annex.volume_max = Eigen::Vector3d(14.0, 1.2, 2.1);
+  annex.seed = Hash(s->seed, kStreamPreset, 30);
+  s->wand_path.clear();
+  annex.wand_path.clear();
+  std::vector<std::vector<Eigen::Vector3d>> path;
+  for (int64_t f = 0; f < s->num_frames; ++f)
+    path.push_back(WandMarkersAt((f / 500) % 2 ? annex : *s, f));
+  s->wand_path = std::move(path);
+}
+
 }  // namespace
 
 bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
@@ -237,11 +443,24 @@ bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
     Chain(static_cast<int>(cams), spacing, &s);
   } else if (name == "random") {
     Random(static_cast<int>(cams), &s);
+  } else if (name == "sparse" || name == "annex") {
+    if (o.kv.count("cameras")) {
+      if (error) *error = "preset " + name + " has fixed cameras (no option cameras=)";
+      return false;
+    }
+    if (name == "sparse") Sparse(&s);
+    if (name == "annex") Annex(&s);
   } else {
-    if (error) *error = "unknown preset '" + name + "' (paper8, ring, chain, random)";
+    if (error)
+      *error = "unknown preset '" + name + "' (paper8, ring, chain, random, sparse, annex)";
     return false;
   }
-  if (name != "paper8") {
+  if (name == "annex") {
+    s.num_frames = 4000;
+    DefaultWandAndTriangle(&s);
+    s.imperfections.pixel_noise = 1.0;
+    s.imperfections.merge_distance_px = 3.0;
+  } else if (name != "paper8" && name != "sparse") {
     s.num_frames = name == "chain" ? 6000 : 2000;
     s.fps = 100;
     DefaultWandAndTriangle(&s);
@@ -251,10 +470,14 @@ bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
 
   // Common options.
   int64_t frames = s.num_frames, triangle = s.has_triangle ? 1 : 0, clean = 0;
+  int64_t points = s.num_points;
   if (!GetInt(&o, "frames", 0, 10000000, &frames, error)) return false;
+  if (!GetInt(&o, "points", 0, 1000000, &points, error)) return false;
+  s.num_points = static_cast<int>(points);
   if (!GetInt(&o, "triangle", 0, 1, &triangle, error)) return false;
   if (!GetInt(&o, "clean", 0, 1, &clean, error)) return false;
   s.num_frames = static_cast<int>(frames);
+  if (triangle && !s.has_triangle) DefaultTriangle(&s);
   s.has_triangle = triangle != 0;
   Imperfections& imp = s.imperfections;
   if (clean) imp = Imperfections();
@@ -267,6 +490,8 @@ bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
       !GetDouble(&o, "frame_drop", &imp.frame_drop_rate, error) ||
       !GetDouble(&o, "duplicate", &imp.duplicate_rate, error) ||
       !GetDouble(&o, "reorder", &imp.reorder_rate, error) ||
+      !GetDouble(&o, "misplaced", &imp.misplaced_rate, error) ||
+      !GetDouble(&o, "intrinsics_error", &imp.intrinsics_error, error) ||
       !GetDouble(&o, "clock_offset", &clock, error) ||
       !GetDouble(&o, "speed", &s.wand_speed, error) ||
       !GetDouble(&o, "max_range", &s.max_range_m, error))
@@ -283,6 +508,9 @@ bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
       return false;
     }
   }
+  // Explicit wand paths, once the frame count and the seed are known.
+  if (name == "sparse" && !SparsePath(&s, error)) return false;
+  if (name == "annex") AnnexPath(&s);
   if (!ValidateScene(s, error)) return false;
   *scene = std::move(s);
   return true;

@@ -22,6 +22,10 @@ enum Stream : uint64_t {
   kStreamPreset = 9,
   kStreamRender = 10,
   kStreamNet = 11,
+  kStreamMisplace = 12,
+  kStreamIntrinsics = 13,
+  kStreamPoints = 14,
+  kStreamPointNoise = 15,
 };
 
 inline uint64_t SplitMix64(uint64_t x) {

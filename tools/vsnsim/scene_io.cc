@@ -162,8 +162,10 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
         !rd.Number(fs["min_range"], "min_range", &s.min_range_m, false) ||
         !rd.Number(fs["marker_radius"], "marker_radius", &s.marker_radius_m, false) ||
         !rd.Number(fs["wand_speed"], "wand_speed", &s.wand_speed, false) ||
-        !rd.Int(fs["max_blobs"], "max_blobs", &s.max_blobs, false))
+        !rd.Int(fs["max_blobs"], "max_blobs", &s.max_blobs, false) ||
+        !rd.Int(fs["points"], "points", &s.num_points, false))
       return false;
+    if (s.num_points < 0 || s.num_points > 1000000) return rd.Fail("points", "must be in 0..10^6");
     const cv::FileNode cams = fs["cameras"];
     if (!cams.isSeq() || cams.size() == 0)
       return rd.Fail("cameras", "missing (a sequence of cameras)");
@@ -196,6 +198,19 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
       return false;
     if (s.wand.markers != 2 && s.wand.markers != 3)
       return rd.Fail("wand.markers", "must be 2 or 3");
+    const cv::FileNode path_node = fs["wand_path"];
+    if (!path_node.empty() && !path_node.isNone()) {
+      // Flat: per frame the markers' x, y, z (A, B[, C]), world metres.
+      const int per = 3 * s.wand.markers;
+      std::vector<double> v;
+      if (!rd.Numbers(path_node, "wand_path", per * s.num_frames, &v, true)) return false;
+      for (int f = 0; f < s.num_frames; ++f) {
+        std::vector<Eigen::Vector3d> mk;
+        for (int k = 0; k < s.wand.markers; ++k)
+          mk.emplace_back(v[per * f + 3 * k], v[per * f + 3 * k + 1], v[per * f + 3 * k + 2]);
+        s.wand_path.push_back(mk);
+      }
+    }
     const cv::FileNode tri = fs["triangle"];
     if (!tri.empty() && !tri.isNone()) {
       std::vector<double> m;
@@ -229,7 +244,11 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
                      false) ||
           !rd.Number(imp["duplicate_rate"], "imperfections.duplicate_rate", &p.duplicate_rate,
                      false) ||
-          !rd.Number(imp["reorder_rate"], "imperfections.reorder_rate", &p.reorder_rate, false))
+          !rd.Number(imp["reorder_rate"], "imperfections.reorder_rate", &p.reorder_rate, false) ||
+          !rd.Number(imp["misplaced_rate"], "imperfections.misplaced_rate", &p.misplaced_rate,
+                     false) ||
+          !rd.Number(imp["intrinsics_error"], "imperfections.intrinsics_error",
+                     &p.intrinsics_error, false))
         return false;
     }
     std::string why;
@@ -269,6 +288,7 @@ bool WriteScene(const std::string& path, const Scene& s, std::string* error) {
   fs << "max_range" << s.max_range_m << "min_range" << s.min_range_m;
   fs << "marker_radius" << s.marker_radius_m << "wand_speed" << s.wand_speed;
   fs << "max_blobs" << s.max_blobs;
+  if (s.num_points > 0) fs << "points" << s.num_points;
   fs << "wand"
      << "{"
      << "markers" << s.wand.markers << "L_AB" << s.wand.L_AB;
@@ -289,11 +309,18 @@ bool WriteScene(const std::string& path, const Scene& s, std::string* error) {
      << "pixel_noise" << p.pixel_noise << "spurious_rate" << p.spurious_rate << "drop_rate"
      << p.drop_rate << "merge_distance_px" << p.merge_distance_px << "jitter_s" << p.jitter_s
      << "frame_drop_rate" << p.frame_drop_rate << "duplicate_rate" << p.duplicate_rate
-     << "reorder_rate" << p.reorder_rate;
+     << "reorder_rate" << p.reorder_rate << "misplaced_rate" << p.misplaced_rate
+     << "intrinsics_error" << p.intrinsics_error;
   if (!p.clock_offset_s.empty())
     WriteNumbers(fs, "clock_offset_s", p.clock_offset_s.data(),
                  static_cast<int>(p.clock_offset_s.size()));
   fs << "}";
+  if (!s.wand_path.empty()) {
+    std::vector<double> flat;
+    for (const auto& mk : s.wand_path)
+      for (const auto& m : mk) flat.insert(flat.end(), m.data(), m.data() + 3);
+    WriteNumbers(fs, "wand_path", flat.data(), static_cast<int>(flat.size()));
+  }
   fs << "cameras"
      << "[";
   for (const SimCamera& c : s.cameras) {

@@ -136,14 +136,24 @@ bool EmitCameraFrame(const Scene& scene, int camera, int64_t frame, uint64_t key
   const Camera& cam = scene.cameras[camera].camera;
   MergeClose(imp.merge_distance_px, projs);
   Rng rng(Hash(scene.seed, kStreamNoise, key, static_cast<uint64_t>(camera)));
+  // Misplacement has its own stream: it does not shift the noise draws.
+  Rng mrng(Hash(scene.seed, kStreamMisplace, key, static_cast<uint64_t>(camera)));
   scratch->clear();
   for (const Proj& p : *projs) {
+    Eigen::Vector2d moved = Eigen::Vector2d::Zero();
+    bool misplaced = false;
+    if (imp.misplaced_rate > 0 && p.marker >= 0 && p.marker <= 2 &&
+        mrng.Uniform() < imp.misplaced_rate) {
+      const double r = mrng.Uniform(5.0, 50.0), a = mrng.Uniform(0, 2 * M_PI);
+      moved = Eigen::Vector2d(r * std::cos(a), r * std::sin(a));
+      misplaced = true;
+    }
     if (imp.drop_rate > 0 && rng.Uniform() < imp.drop_rate) continue;
     Truth::LabelledBlob b;
     b.frame = frame;
     b.camera = camera;
-    b.marker = p.marker;
-    b.uv_true = p.uv_true;
+    b.marker = misplaced ? -3 : p.marker;
+    b.uv_true = p.uv_true + moved;
     b.radius_px = p.radius_px;
     b.uv = p.uv_true;
     if (imp.pixel_noise > 0) {
@@ -226,6 +236,56 @@ void WandAt(const Scene& scene, const Motion& m, int64_t frame, std::vector<Eige
   for (double off : scene.wand.Offsets()) out->push_back(a + off * dir);
 }
 
+// Unpaired background points: candidates uniform in the volume grown by 10 %
+// on each side (half of them) or on the faces of the volume grown by 5 %
+// (walls, floor, ceiling), observed with the scene's noise, visibility and
+// drop rate, kept when >= 2 cameras see them, until num_points are kept (or
+// 200 candidates per point were tried). Ids 0.. in order; rows by (point, camera).
+void SimulatePoints(const Scene& scene, const std::vector<CamCache>& caches,
+                    std::vector<UnpairedObservation>* obs, std::vector<Eigen::Vector3d>* points) {
+  const int n = scene.num_points;
+  if (n <= 0) return;
+  const Imperfections& imp = scene.imperfections;
+  const Eigen::Vector3d ext = scene.volume_max - scene.volume_min;
+  const Eigen::Vector3d lo = scene.volume_min - 0.1 * ext, hi = scene.volume_max + 0.1 * ext;
+  const Eigen::Vector3d flo = scene.volume_min - 0.05 * ext, fhi = scene.volume_max + 0.05 * ext;
+  std::vector<UnpairedObservation> seen;
+  for (int64_t k = 0; static_cast<int>(points->size()) < n && k < 200LL * n; ++k) {
+    Rng rng(Hash(scene.seed, kStreamPoints, static_cast<uint64_t>(k)));
+    Eigen::Vector3d p;
+    if (rng.Uniform() < 0.5) {
+      for (int a = 0; a < 3; ++a) p[a] = rng.Uniform(lo[a], hi[a]);
+    } else {
+      const int face = std::min(5, static_cast<int>(rng.Uniform() * 6));
+      for (int a = 0; a < 3; ++a) p[a] = rng.Uniform(flo[a], fhi[a]);
+      p[face / 2] = face % 2 ? fhi[face / 2] : flo[face / 2];
+    }
+    seen.clear();
+    for (int c = 0; c < static_cast<int>(caches.size()); ++c) {
+      Eigen::Vector2d uv;
+      double dist = 0;
+      if (!ProjectCached(scene, caches[c], p, &uv, &dist)) continue;
+      Rng nrng(Hash(scene.seed, kStreamPointNoise, static_cast<uint64_t>(k),
+                    static_cast<uint64_t>(c)));
+      if (imp.drop_rate > 0 && nrng.Uniform() < imp.drop_rate) continue;
+      if (imp.pixel_noise > 0) {
+        uv.x() += imp.pixel_noise * nrng.Gaussian();
+        uv.y() += imp.pixel_noise * nrng.Gaussian();
+      }
+      uv = Eigen::Vector2d(RoundToFloat(uv.x()), RoundToFloat(uv.y()));
+      if (!caches[c].camera->InImage(uv)) continue;
+      UnpairedObservation o;
+      o.point = static_cast<int64_t>(points->size());
+      o.camera = c;
+      o.uv = uv;
+      seen.push_back(o);
+    }
+    if (seen.size() < 2) continue;
+    obs->insert(obs->end(), seen.begin(), seen.end());
+    points->push_back(p);
+  }
+}
+
 }  // namespace
 
 bool SegmentHitsBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Box& box) {
@@ -265,6 +325,7 @@ Rigid3d LookAt(const Eigen::Vector3d& position, const Eigen::Vector3d& target, d
 }
 
 std::vector<Eigen::Vector3d> WandMarkersAt(const Scene& scene, int64_t frame) {
+  if (!scene.wand_path.empty()) return scene.wand_path.at(static_cast<size_t>(frame));
   std::vector<Eigen::Vector3d> out;
   WandAt(scene, MakeMotion(scene), frame, &out);
   return out;
@@ -274,6 +335,24 @@ bool ProjectVisible(const Scene& scene, int camera, const Eigen::Vector3d& p_wor
                     Eigen::Vector2d* uv) {
   if (camera < 0 || camera >= static_cast<int>(scene.cameras.size())) return false;
   return ProjectCached(scene, MakeCache(scene.cameras[camera]), p_world, uv, nullptr);
+}
+
+struct SceneProjector::Impl {
+  const Scene* scene = nullptr;
+  std::vector<CamCache> caches;
+};
+
+SceneProjector::SceneProjector(const Scene& scene) : impl_(std::make_unique<Impl>()) {
+  impl_->scene = &scene;
+  for (const SimCamera& c : scene.cameras) impl_->caches.push_back(MakeCache(c));
+}
+
+SceneProjector::~SceneProjector() = default;
+
+bool SceneProjector::Project(int camera, const Eigen::Vector3d& p_world,
+                             Eigen::Vector2d* uv) const {
+  if (camera < 0 || camera >= static_cast<int>(impl_->caches.size())) return false;
+  return ProjectCached(*impl_->scene, impl_->caches[camera], p_world, uv, nullptr);
 }
 
 FrameTiming TimingOf(const Scene& scene, int camera, int64_t frame) {
@@ -344,8 +423,18 @@ bool ValidateScene(const Scene& s, std::string* error) {
       !(imp.drop_rate >= 0) || imp.drop_rate > 1 || !(imp.merge_distance_px >= 0) ||
       !(imp.jitter_s >= 0) || !(imp.frame_drop_rate >= 0) || imp.frame_drop_rate > 1 ||
       !(imp.duplicate_rate >= 0) || imp.duplicate_rate > 1 || !(imp.reorder_rate >= 0) ||
-      imp.reorder_rate > 1)
-    return fail("imperfections out of range (rates in [0,1], sigmas >= 0)");
+      imp.reorder_rate > 1 || !(imp.misplaced_rate >= 0) || imp.misplaced_rate > 1 ||
+      !(imp.intrinsics_error >= 0) || imp.intrinsics_error > 0.5)
+    return fail("imperfections out of range (rates in [0,1], sigmas >= 0, intrinsics_error <= 0.5)");
+  if (s.num_points < 0 || s.num_points > 1000000) return fail("points must be in 0..10^6");
+  if (!s.wand_path.empty()) {
+    if (static_cast<int>(s.wand_path.size()) != s.num_frames)
+      return fail("wand_path needs one entry per frame");
+    for (const auto& mk : s.wand_path)
+      if (static_cast<int>(mk.size()) != s.wand.markers || !mk.front().allFinite() ||
+          !mk.back().allFinite())
+        return fail("wand_path entries need the wand's markers, finite");
+  }
   if (!imp.clock_offset_s.empty() && imp.clock_offset_s.size() != s.cameras.size())
     return fail("clock_offset_s needs one value per camera");
   for (const Box& b : s.occluders)
@@ -364,9 +453,19 @@ bool Simulate(const Scene& scene, SimResult* out, std::string* error) {
   SimResult r;
   Dataset& d = r.dataset;
   Truth& truth = r.truth;
-  for (const SimCamera& c : scene.cameras) {
-    d.cameras.push_back(c.camera);
-    truth.cam_from_world.push_back(c.cam_from_world);
+  for (int c = 0; c < M; ++c) {
+    const SimCamera& sc = scene.cameras[c];
+    truth.cameras.push_back(sc.camera);
+    truth.cam_from_world.push_back(sc.cam_from_world);
+    Camera given = sc.camera;
+    const double e = scene.imperfections.intrinsics_error;
+    if (e > 0) {
+      Rng rng(Hash(scene.seed, kStreamIntrinsics, static_cast<uint64_t>(c)));
+      const double factor = rng.Uniform() < 0.5 ? 1.0 - e : 1.0 + e;
+      given.params[0] *= factor;  // fx, fy: both models' first two parameters
+      given.params[1] *= factor;
+    }
+    d.cameras.push_back(given);
   }
   d.wand = scene.wand;
 
@@ -383,7 +482,10 @@ bool Simulate(const Scene& scene, SimResult* out, std::string* error) {
   truth.blobs.reserve(bound);
   truth.wand_markers.reserve(scene.num_frames);
   for (int64_t f = 0; f < scene.num_frames; ++f) {
-    WandAt(scene, motion, f, &markers);
+    if (scene.wand_path.empty())
+      WandAt(scene, motion, f, &markers);
+    else
+      markers = scene.wand_path[static_cast<size_t>(f)];
     truth.wand_frames.push_back(f);
     truth.wand_markers.push_back(markers);
     for (int c = 0; c < M; ++c) {
@@ -425,6 +527,7 @@ bool Simulate(const Scene& scene, SimResult* out, std::string* error) {
       }
     }
   }
+  SimulatePoints(scene, caches, &d.points, &truth.points);
   *out = std::move(r);
   return true;
 }

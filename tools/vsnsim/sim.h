@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,11 @@ struct Imperfections {
   // Transport only (the LCM log and live publishing; the dataset is unchanged):
   double duplicate_rate = 0;  // probability that a blob message is received twice
   double reorder_rate = 0;    // probability that a blob message arrives after the next trigger's
+  // Added for real-recording-like data (issue 14):
+  double misplaced_rate = 0;    // probability that a wand marker's blob is misplaced by 5-50 px
+                                // (label -3; it stays a blob)
+  double intrinsics_error = 0;  // the dataset's fx, fy are the true ones times (1 +- this), sign
+                                // random per camera; the simulation uses the true ones
 };
 
 struct Scene {
@@ -70,6 +76,10 @@ struct Scene {
   double wand_speed = 1.0;          // scale of the motion's frequencies (1 = about 1 m/s)
   int max_blobs = 40;               // blob cap per camera-frame (<= vsn.blob_list_t.MAX_BLOBS)
   int64_t epoch_us = 1767225600000000;  // realtime of trigger 0 (2026-01-01T00:00:00Z), us
+  // Explicit wand positions (markers A, B[, C] in world metres) per frame;
+  // when non-empty it replaces the motion and num_frames == wand_path.size().
+  std::vector<std::vector<Eigen::Vector3d>> wand_path;
+  int num_points = 0;  // unpaired background points seen by >= 2 cameras (points.csv)
 };
 
 // Built-in scenes. `spec` is a preset name optionally followed by options:
@@ -77,9 +87,14 @@ struct Scene {
 //   "ring:cameras=6,frames=2000,radius=5"   M cameras on a circle looking in
 //   "chain:cameras=6"                       a corridor, only neighbours overlap
 //   "random:cameras=16"                     M cameras at random around a volume
+//   "sparse"                                an easyWand-like wind-tunnel recording:
+//                                           4 cameras, 100 frames, few common ones
+//   "annex"                                 ring of 12 + a camera linked to one
+//                                           ring camera only, by far frames
 // Options common to all: frames=N, fps=F, seed=S, noise=PX, spurious=R,
 // drop=P, merge=PX, jitter=S, frame_drop=P, clock_offset=S (random offsets
-// uniform in +-S per camera), triangle=0|1, walls=0|1 (paper8).
+// uniform in +-S per camera), triangle=0|1, walls=0|1 (paper8), points=N,
+// misplaced=P, intrinsics_error=F (README "### Presets").
 // On error returns false with a message naming the option.
 bool PresetScene(const std::string& spec, Scene* scene, std::string* error);
 
@@ -97,9 +112,11 @@ struct Truth {
   struct LabelledBlob {
     int64_t frame;
     int camera;
-    int marker;          // 0..2 wand, -1 spurious, -2 merged wand markers, 100+k triangle marker k
-    Eigen::Vector2d uv;  // as observed (noise, float rounding)
-    Eigen::Vector2d uv_true;  // noise-free projection (merged: mean of the merged markers)
+    int marker;  // 0..2 wand, -1 spurious, -2 merged wand markers, -3 misplaced wand marker,
+                 // 100+k triangle marker k
+    Eigen::Vector2d uv;       // as observed (noise, float rounding)
+    Eigen::Vector2d uv_true;  // noise-free position (merged: mean of the merged markers;
+                              // misplaced: where the blob was moved to)
     double radius_px = 0;     // apparent marker radius (blob size in LCM messages and renders)
   };
   std::vector<LabelledBlob> blobs;           // wand capture (matches dataset.blobs one to one)
@@ -110,6 +127,8 @@ struct Truth {
   };
   std::vector<CameraFrame> dropped_frames;   // camera-frames lost (no message, no blobs)
   std::vector<CameraFrame> overflow_frames;  // camera-frames capped at max_blobs
+  std::vector<Camera> cameras;               // the true intrinsics (the dataset's may be off)
+  std::vector<Eigen::Vector3d> points;       // unpaired point i (dataset.points id i), world m
 };
 
 struct SimResult {
@@ -123,7 +142,8 @@ struct SimResult {
 bool Simulate(const Scene& scene, SimResult* out, std::string* error);
 
 // dir/ (the truth folder, e.g. DATASET/truth): cameras.yaml (cam<i>: R, t,
-// center as FileStorage matrices), wand.csv (frame,ax,ay,az,bx,...),
+// center as FileStorage matrices), cameras/cam<i>.yaml (the true intrinsics,
+// camera files), points.csv (point,x,y,z; when there are points), wand.csv (frame,ax,ay,az,bx,...),
 // blobs_labelled.csv (frame,camera,marker,u,v,u_true,v_true),
 // triangle_labelled.csv (same columns), scene.yaml (the scene, re-loadable).
 bool WriteTruth(const std::string& dir, const Truth& truth, const Scene& scene, std::string* error);
@@ -144,6 +164,20 @@ std::vector<Eigen::Vector3d> WandMarkersAt(const Scene& scene, int64_t frame);
 // model's monotonic range, inside the image, within range, not occluded.
 bool ProjectVisible(const Scene& scene, int camera, const Eigen::Vector3d& p_world,
                     Eigen::Vector2d* uv);
+// ProjectVisible for many points: the per-camera precomputation (the models'
+// monotonic range) done once. Keeps a reference to the scene.
+class SceneProjector {
+ public:
+  explicit SceneProjector(const Scene& scene);
+  ~SceneProjector();
+  SceneProjector(const SceneProjector&) = delete;
+  SceneProjector& operator=(const SceneProjector&) = delete;
+  bool Project(int camera, const Eigen::Vector3d& p_world, Eigen::Vector2d* uv) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 // True when the segment a-b passes through the box.
 bool SegmentHitsBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Box& box);
 

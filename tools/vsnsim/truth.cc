@@ -4,6 +4,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "host/lib/camera.h"
 #include "host/lib/io_util.h"
 #include "tools/vsnsim/sim.h"
 
@@ -85,6 +86,20 @@ bool WriteTruth(const std::string& dir, const Truth& truth, const Scene& scene,
       out += '\n';
     }
     if (!AtomicWriteFile(dir + "/wand.csv", out, error)) return false;
+  }
+  if (!MakeDirs(dir + "/cameras", error)) return false;
+  for (size_t i = 0; i < truth.cameras.size(); ++i)
+    if (!WriteCameraFile(dir + "/cameras/cam" + std::to_string(i) + ".yaml", truth.cameras[i],
+                         error))
+      return false;
+  if (!truth.points.empty()) {
+    std::string out = "point,x,y,z\n";
+    for (size_t i = 0; i < truth.points.size(); ++i) {
+      AppendInt(&out, static_cast<long long>(i));
+      for (int a = 0; a < 3; ++a) AppendFixed(&out, truth.points[i][a], 9);
+      out += '\n';
+    }
+    if (!AtomicWriteFile(dir + "/points.csv", out, error)) return false;
   }
   if (!AtomicWriteFile(dir + "/blobs_labelled.csv", LabelledCsv(truth.blobs), error)) return false;
   if (scene.has_triangle &&
