@@ -8,25 +8,38 @@
 #include "host/cli/command.h"
 #include "host/lib/crb.h"
 #include "host/lib/dataset.h"
+#include "host/lib/io_util.h"
 
 namespace vsn {
 namespace {
 
 void Usage(FILE* out) {
-  std::fprintf(out,
-               "usage: vsncal crb DATASET_DIR --sigma PX [--ref N] [--all-frames]\n\n"
-               "The Cramer-Rao bound of every camera centre (reference camera fixed, scale\n"
-               "from the wand) for pixel noise PX per coordinate, from DATASET_DIR/truth:\n"
-               "the Jacobian of the global bundle adjustment at the true poses and wand\n"
-               "positions over the labelled observations of the frames where >= 2 cameras\n"
-               "see the whole wand (--all-frames: every frame seen by >= 2 cameras).\n");
+  std::fprintf(
+      out,
+      "usage: vsncal crb DATASET_DIR --sigma PX [--ref N] [--frames full|any]\n"
+      "                  [--free-intrinsics focal|focal,center|all] [--no-points]\n\n"
+      "The Cramer-Rao bound of every camera centre (reference camera fixed, scale\n"
+      "from the wand) for pixel noise PX per coordinate, from DATASET_DIR/truth:\n"
+      "the Jacobian of the global bundle adjustment at the true poses, wand\n"
+      "positions and (with points.csv and truth/points.csv) unpaired points, the\n"
+      "wand frames and points marginalised.\n"
+      "  --frames full   frames where >= 2 cameras see the whole wand (default)\n"
+      "  --frames any    frames whose labelled observations come from >= 2 cameras\n"
+      "                  and give more than 5 scalars (--all-frames: the same)\n"
+      "  --free-intrinsics focal|focal,center|all\n"
+      "                  every camera's fx, fy / and cx, cy / every parameter free\n"
+      "                  too, at the true intrinsics (truth/cameras/ when present),\n"
+      "                  no prior; prints their bounds\n"
+      "  --no-points     leave points.csv out\n");
 }
 
 int RunCrb(int argc, char** argv) {
   std::string dir;
   double sigma = -1;
   int ref = 0;
-  bool all_frames = false;
+  CrbFrames frames = CrbFrames::kFull;
+  FreeIntrinsics free;
+  bool use_points = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "-h" || a == "--help") {
@@ -37,7 +50,27 @@ int RunCrb(int argc, char** argv) {
     } else if (a == "--ref" && i + 1 < argc) {
       ref = std::atoi(argv[++i]);
     } else if (a == "--all-frames") {
-      all_frames = true;
+      frames = CrbFrames::kAny;
+    } else if (a == "--frames" && i + 1 < argc) {
+      const std::string v = argv[++i];
+      if (v == "full") {
+        frames = CrbFrames::kFull;
+      } else if (v == "any") {
+        frames = CrbFrames::kAny;
+      } else {
+        std::fprintf(stderr, "vsncal crb: --frames %s: expected full or any\n", v.c_str());
+        return 1;
+      }
+    } else if (a == "--free-intrinsics" && i + 1 < argc) {
+      const std::string v = argv[++i];
+      if (!ParseFreeIntrinsics(v, &free)) {
+        std::fprintf(stderr,
+                     "vsncal crb: --free-intrinsics %s: expected focal, focal,center or all\n",
+                     v.c_str());
+        return 1;
+      }
+    } else if (a == "--no-points") {
+      use_points = false;
     } else if (!a.empty() && a[0] == '-') {
       std::fprintf(stderr, "vsncal crb: unknown option '%s'\n", a.c_str());
       return 1;
@@ -61,16 +94,50 @@ int RunCrb(int argc, char** argv) {
     std::fprintf(stderr, "vsncal crb: %s\n", err.c_str());
     return 1;
   }
-  const auto obs =
-      all_frames ? truth.labelled : EstimatorObservations(truth.labelled, ds.wand.markers);
+  CrbProblem pb;
+  // The bound is at the truth: the true intrinsics when the truth has them.
+  pb.cameras = truth.cameras.empty() ? ds.cameras : truth.cameras;
+  if (pb.cameras.size() != ds.cameras.size()) {
+    std::fprintf(stderr, "vsncal crb: %s/truth/cameras has %zu cameras, the dataset %zu\n",
+                 dir.c_str(), pb.cameras.size(), ds.cameras.size());
+    return 1;
+  }
+  pb.cam_from_world = truth.cam_from_world;
+  pb.wand = ds.wand;
+  pb.frames = truth.wand_frames;
+  pb.markers = truth.wand_markers;
+  pb.obs = SelectCrbObservations(truth.labelled, ds.wand.markers, frames);
+  const std::string points_csv = dir + "/points.csv";
+  if (use_points && FileExists(points_csv)) {
+    if (truth.points.empty()) {
+      std::fprintf(stderr, "vsncal crb: %s without %s/truth/points.csv: points left out\n",
+                   points_csv.c_str(), dir.c_str());
+    } else if (!ReadPointsCsv(points_csv, ds.cameras, &pb.point_obs, &err)) {
+      std::fprintf(stderr, "vsncal crb: %s\n", err.c_str());
+      return 1;
+    }
+    pb.point_ids = truth.point_ids;
+    pb.points = truth.points;
+  }
+  CrbOptions options;
+  options.sigma = sigma;
+  options.reference = ref;
+  options.intrinsics = free;
   CrbResult crb;
-  if (!ComputeCrb(ds.cameras, truth.cam_from_world, ref, ds.wand, truth.wand_frames,
-                  truth.wand_markers, obs, sigma, &crb, &err)) {
+  if (!ComputeCrb(pb, options, &crb, &err)) {
     std::fprintf(stderr, "vsncal crb: %s\n", err.c_str());
     return 1;
   }
-  std::printf("Cramer-Rao bound, sigma %.3f px, reference camera %d: %d frames, n %d, p %d\n",
-              sigma, ref, crb.num_frames, crb.num_residuals, crb.num_parameters);
+  std::printf(
+      "Cramer-Rao bound, sigma %.3f px, reference camera %d: %d frames (%s), %d points, n %d, "
+      "p %d%s\n",
+      sigma, ref, crb.num_frames, frames == CrbFrames::kFull ? "full" : "any", crb.num_points,
+      crb.num_residuals, crb.num_parameters,
+      free.Any() ? (free.all ? ", all intrinsics free"
+                             : free.center ? (free.focal ? ", focal and center free"
+                                                         : ", center free")
+                                           : ", focal free")
+                 : "");
   std::printf("%-6s %10s %10s %10s %12s\n", "camera", "std x mm", "std y mm", "std z mm",
               "3-D rms mm");
   double sum = 0;
@@ -82,6 +149,23 @@ int RunCrb(int argc, char** argv) {
   }
   std::printf("RMS over non-reference cameras: %.4f mm (in the reference camera's frame)\n",
               std::sqrt(sum / std::max<size_t>(1, crb.center_cov_ref.size() - 1)) * 1e3);
+  if (free.Any()) {
+    // Each free intrinsic parameter: its true value and its bound.
+    static const char* const kNames[2][9] = {
+        {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4", ""},
+        {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"}};
+    std::printf("intrinsics (true value, bound):\n");
+    for (size_t c = 0; c < crb.intrinsic_index.size(); ++c) {
+      const int model = pb.cameras[c].model == CameraModelId::kFisheye ? 0 : 1;
+      std::printf("cam%-3zu", c);
+      for (size_t k = 0; k < crb.intrinsic_index[c].size(); ++k) {
+        const int i = crb.intrinsic_index[c][k];
+        std::printf(" %s %.6g +- %.4g", kNames[model][i], pb.cameras[c].params[i],
+                    std::sqrt(std::max(0.0, crb.intrinsic_cov[c](k, k))));
+      }
+      std::printf("\n");
+    }
+  }
   return 0;
 }
 
