@@ -8,7 +8,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <map>
+#include <set>
+#include <tuple>
 #include <random>
 #include <string>
 
@@ -726,6 +729,243 @@ void test_scale(void** /*state*/) {
   assert_true(r.dataset.blobs.size() > 10000);
 }
 
+// ---- real-recording-like data (issue 14) -----------------------------------
+
+// Unpaired points: every kept point is seen by >= 2 cameras, its observations
+// are its true position's projections plus the scene's noise (within 5 sigma;
+// exact up to float rounding without noise), and every camera that sees it
+// (visibility rules) has a row; they reach points.csv and truth/points.csv.
+void test_points(void** /*state*/) {
+  for (double noise : {0.0, 0.5}) {
+    const Scene s = MustPreset("ring:cameras=5,frames=20,points=80,clean=1,noise=" +
+                               std::to_string(noise));
+    const SimResult r = MustSimulate(s);
+    assert_int_equal(r.truth.points.size(), 80);
+    std::map<int64_t, int> cams;
+    double worst = 0;
+    for (const auto& o : r.dataset.points) {
+      ++cams[o.point];
+      Eigen::Vector2d uv;
+      assert_true(ProjectVisible(s, o.camera, r.truth.points[o.point], &uv));
+      worst = std::max(worst, (uv - o.uv).cwiseAbs().maxCoeff());
+    }
+    int visible = 0;
+    for (size_t i = 0; i < r.truth.points.size(); ++i) {
+      assert_true(cams[static_cast<int64_t>(i)] >= 2);
+      for (size_t c = 0; c < s.cameras.size(); ++c) {
+        Eigen::Vector2d uv;
+        visible += ProjectVisible(s, static_cast<int>(c), r.truth.points[i], &uv) ? 1 : 0;
+      }
+    }
+    std::printf("# points, noise %.1f: %zu points, %zu observations (%d visible), worst |uv - "
+                "projection| %.3g px\n",
+                noise, r.truth.points.size(), r.dataset.points.size(), visible, worst);
+    assert_int_equal(visible, static_cast<int>(r.dataset.points.size()));
+    assert_true(noise == 0 ? worst < 1e-3 : worst < 5 * noise);
+  }
+  // Files, and the dataset reads back.
+  const std::string dir = TempDir();
+  WriteAll(MustPreset("sparse"), dir);
+  vsn::Dataset ds;
+  std::string err;
+  assert_true(vsn::ReadDataset(dir + "/ds", &ds, &err));
+  assert_true(ds.points.size() > 600);
+  std::string text;
+  assert_true(vsn::ReadWholeFile(dir + "/ds/truth/points.csv", &text, &err));
+  assert_int_equal(std::count(text.begin(), text.end(), '\n'), 301);
+  assert_true(text.rfind("point,x,y,z\n", 0) == 0);
+  RemoveDir(dir);
+}
+
+// Frames in which each camera sees the whole wand, and any marker.
+struct Views {
+  std::map<int64_t, std::set<int>> whole, any;
+};
+Views ViewsOf(const SimResult& r, int markers) {
+  Views v;
+  std::map<std::pair<int64_t, int>, int> n;
+  for (const auto& b : r.truth.blobs)
+    if (b.marker >= 0 && b.marker < markers) {
+      ++n[{b.frame, b.camera}];
+      v.any[b.frame].insert(b.camera);
+    }
+  for (const auto& [key, count] : n)
+    if (count == markers) v.whole[key.first].insert(key.second);
+  return v;
+}
+
+// The sparse preset: 4 plumb_bob 2560x1600 cameras, 100 frames, every pair
+// sharing 1..16 whole-wand frames (some 1-3, some 10-16), the wand whole in
+// some camera in every frame, frames seen whole by one camera and partly by
+// another, 300 points; seeds give other frames with the same quotas.
+void test_sparse_preset(void** /*state*/) {
+  for (int seed = 1; seed <= 3; ++seed) {
+    const Scene s = MustPreset("sparse:seed=" + std::to_string(seed));
+    assert_int_equal(s.cameras.size(), 4);
+    for (const auto& c : s.cameras) {
+      assert_true(c.camera.model == vsn::CameraModelId::kPlumbBob);
+      assert_int_equal(c.camera.width, 2560);
+      assert_int_equal(c.camera.height, 1600);
+      assert_true(c.camera.params[0] >= 2500 && c.camera.params[0] <= 3500);
+    }
+    assert_int_equal(s.wand.markers, 2);
+    assert_false(s.has_triangle);
+    const SimResult r = MustSimulate(s);
+    const Coverage cov = ComputeCoverage(s, r);
+    std::printf("# sparse seed %d: %s", seed, cov.PairTable().c_str());
+    int low = 0, high = 0;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) {
+        assert_true(cov.Pair(a, b) >= 1 && cov.Pair(a, b) <= 16);
+        low += cov.Pair(a, b) <= 3;
+        high += cov.Pair(a, b) >= 10;
+      }
+    assert_true(low >= 2 && high >= 2);
+    const Views v = ViewsOf(r, 2);
+    int whole_and_partial = 0;
+    for (int64_t f = 0; f < 100; ++f) {
+      assert_true(v.whole.count(f) && !v.whole.at(f).empty());
+      if (v.whole.at(f).size() == 1 && v.any.at(f).size() >= 2) ++whole_and_partial;
+    }
+    assert_true(whole_and_partial >= 10);
+    assert_int_equal(r.truth.points.size(), 300);
+  }
+  assert_true(MustSimulate(MustPreset("sparse:points=0")).dataset.points.empty());
+}
+
+// The annex preset: camera 12 shares frames (whole or partial views) with
+// ring camera 6 only, a few hundred whole-wand frames, far from camera 6.
+void test_annex_preset(void** /*state*/) {
+  const Scene s = MustPreset("annex");
+  assert_int_equal(s.cameras.size(), 13);
+  const SimResult r = MustSimulate(s);
+  const Coverage cov = ComputeCoverage(s, r);
+  const Views v = ViewsOf(r, 3);
+  for (const auto& [f, cams] : v.any)
+    if (cams.count(12))
+      for (int c : cams) assert_true(c == 12 || c == 6);
+  int ring_pairs_min = 1 << 30;
+  for (int a = 0; a < 12; ++a)
+    for (int b = a + 1; b < 12; ++b) ring_pairs_min = std::min(ring_pairs_min, cov.Pair(a, b));
+  double dist = 0;
+  int n = 0;
+  for (const auto& [f, cams] : v.whole)
+    if (cams.count(12) && cams.count(6)) {
+      dist += (r.truth.wand_markers[f][1] - s.cameras[6].cam_from_world.Center()).norm();
+      ++n;
+    }
+  std::printf("# annex: camera 12 whole-wand frames %d, shared with camera 6 %d (mean distance "
+              "from camera 6 %.1f m); ring pairs >= %d\n",
+              cov.full_wand_frames[12], cov.Pair(6, 12), dist / n, ring_pairs_min);
+  assert_true(cov.Pair(6, 12) >= 100 && cov.Pair(6, 12) <= 1000);
+  assert_true(dist / n > 5);
+  assert_true(ring_pairs_min >= 30);
+  assert_true(std::abs(s.imperfections.pixel_noise - 1.0) < 1e-12);
+}
+
+// misplaced=P: about P of the wand markers' blobs are moved by 5..50 px and
+// labelled -3 (their uv_true is where they were moved to); the other blobs
+// are those of the same scene without misplacement (own random stream).
+void test_misplaced(void** /*state*/) {
+  const std::string base = "paper8:frames=600,spurious=0.02,drop=0.02";
+  const Scene s = MustPreset(base + ",misplaced=0.05");
+  const SimResult r = MustSimulate(s);
+  const SimResult plain = MustSimulate(MustPreset(base));
+  std::set<std::tuple<int64_t, int, double, double>> plain_blobs;
+  for (const auto& b : plain.dataset.blobs)
+    plain_blobs.insert({b.frame, b.camera, b.uv.x(), b.uv.y()});
+  int moved = 0, wand = 0;
+  double dmin = 1e9, dmax = 0;
+  for (const auto& b : r.truth.blobs) {
+    if (b.marker >= 0 && b.marker <= 2) {
+      ++wand;
+      assert_true(plain_blobs.count({b.frame, b.camera, b.uv.x(), b.uv.y()}));
+    }
+    if (b.marker != -3) continue;
+    ++moved;
+    assert_true((b.uv - b.uv_true).norm() < 5 * s.imperfections.pixel_noise);
+    // Distance to the nearest true marker projection of the frame.
+    double d = 1e9;
+    for (const auto& m : WandMarkersAt(s, b.frame)) {
+      Eigen::Vector2d uv;
+      if (ProjectVisible(s, b.camera, m, &uv)) d = std::min(d, (uv - b.uv_true).norm());
+    }
+    dmin = std::min(dmin, d);
+    dmax = std::max(dmax, d);
+  }
+  const double rate = static_cast<double>(moved) / (moved + wand);
+  std::printf("# misplaced 5 %%: %d of %d wand blobs (%.2f %%), moved %.1f..%.1f px from the "
+              "nearest marker\n",
+              moved, moved + wand, 100 * rate, dmin, dmax);
+  assert_true(rate > 0.04 && rate < 0.06);
+  assert_true(dmax <= 50 + 1e-6 && dmax > 40);
+  assert_true(dmin >= 0);
+}
+
+// intrinsics_error=F: the dataset's camera files have fx, fy times 1 +- F
+// (both signs occur), everything else true; the truth's camera files and the
+// blobs are those of the true intrinsics.
+void test_intrinsics_error(void** /*state*/) {
+  const std::string dir = TempDir();
+  const std::string base = "ring:cameras=8,frames=50";
+  const Scene s = MustPreset(base + ",intrinsics_error=0.02");
+  WriteAll(s, dir);
+  std::vector<vsn::Camera> given, truth;
+  std::string err;
+  assert_true(vsn::ReadCameraFolder(dir + "/ds/cameras", &given, &err));
+  assert_true(vsn::ReadCameraFolder(dir + "/ds/truth/cameras", &truth, &err));
+  assert_int_equal(given.size(), 8);
+  assert_int_equal(truth.size(), 8);
+  int up = 0, down = 0;
+  for (size_t c = 0; c < 8; ++c) {
+    const double k = given[c].params[0] / truth[c].params[0];
+    assert_true(std::abs(given[c].params[1] / truth[c].params[1] - k) < 1e-9);
+    assert_true(std::abs(k - 1.02) < 1e-9 || std::abs(k - 0.98) < 1e-9);
+    (k > 1 ? up : down)++;
+    for (size_t i = 2; i < truth[c].params.size(); ++i)
+      assert_true(std::abs(given[c].params[i] - truth[c].params[i]) < 1e-12);
+    for (size_t i = 0; i < truth[c].params.size(); ++i)
+      assert_true(std::abs(truth[c].params[i] - s.cameras[c].camera.params[i]) < 1e-9);
+  }
+  std::printf("# intrinsics_error 2 %%: %d cameras +2 %%, %d -2 %%\n", up, down);
+  assert_true(up > 0 && down > 0);
+  const SimResult a = MustSimulate(s), b = MustSimulate(MustPreset(base));
+  assert_int_equal(a.dataset.blobs.size(), b.dataset.blobs.size());
+  for (size_t i = 0; i < a.dataset.blobs.size(); ++i)
+    assert_true(a.dataset.blobs[i].uv == b.dataset.blobs[i].uv);
+  RemoveDir(dir);
+}
+
+// The new presets and options are deterministic for a seed (files byte
+// identical), another seed differs, and their scene files (explicit wand
+// path, points, new imperfections) reproduce the dataset.
+void test_new_options_deterministic(void** /*state*/) {
+  const std::string d1 = TempDir(), d2 = TempDir(), d3 = TempDir();
+  const std::string spec = "sparse:misplaced=0.05,intrinsics_error=0.02,drop=0.01";
+  WriteAll(MustPreset(spec + ",seed=5"), d1);
+  WriteAll(MustPreset(spec + ",seed=5"), d2);
+  WriteAll(MustPreset(spec + ",seed=6"), d3);
+  for (const char* f : {"/ds/blobs.csv", "/ds/points.csv", "/ds/cameras/cam0.yaml",
+                        "/ds/truth/points.csv", "/ds/truth/blobs_labelled.csv",
+                        "/ds/truth/cameras/cam3.yaml", "/ds/truth/scene.yaml"})
+    assert_true(SameFile(d1 + f, d2 + f));
+  assert_false(SameFile(d1 + "/ds/blobs.csv", d3 + "/ds/blobs.csv"));
+  assert_false(SameFile(d1 + "/ds/points.csv", d3 + "/ds/points.csv"));
+  Scene back;
+  std::string err;
+  assert_true(LoadScene(d1 + "/ds/truth/scene.yaml", &back, &err));
+  const SimResult a = MustSimulate(MustPreset(spec + ",seed=5")), b = MustSimulate(back);
+  assert_int_equal(a.dataset.blobs.size(), b.dataset.blobs.size());
+  for (size_t i = 0; i < a.dataset.blobs.size(); ++i)
+    assert_true((a.dataset.blobs[i].uv - b.dataset.blobs[i].uv).norm() < 1e-6);
+  assert_int_equal(a.dataset.points.size(), b.dataset.points.size());
+  for (size_t c = 0; c < a.dataset.cameras.size(); ++c)
+    assert_true(std::abs(a.dataset.cameras[c].params[0] - b.dataset.cameras[c].params[0]) < 1e-9);
+  RemoveDir(d1);
+  RemoveDir(d2);
+  RemoveDir(d3);
+}
+
 }  // namespace
 
 int main(void) {
@@ -749,6 +989,12 @@ int main(void) {
       cmocka_unit_test(test_merge),
       cmocka_unit_test(test_wand_motion),
       cmocka_unit_test(test_scale),
+      cmocka_unit_test(test_points),
+      cmocka_unit_test(test_sparse_preset),
+      cmocka_unit_test(test_annex_preset),
+      cmocka_unit_test(test_misplaced),
+      cmocka_unit_test(test_intrinsics_error),
+      cmocka_unit_test(test_new_options_deterministic),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

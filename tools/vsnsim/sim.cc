@@ -155,7 +155,7 @@ bool EmitCameraFrame(const Scene& scene, int camera, int64_t frame, uint64_t key
     b.marker = misplaced ? -3 : p.marker;
     b.uv_true = p.uv_true + moved;
     b.radius_px = p.radius_px;
-    b.uv = p.uv_true;
+    b.uv = b.uv_true;
     if (imp.pixel_noise > 0) {
       b.uv.x() += imp.pixel_noise * rng.Gaussian();
       b.uv.y() += imp.pixel_noise * rng.Gaussian();
