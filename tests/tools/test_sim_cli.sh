@@ -105,6 +105,38 @@ else
     awk -v w="$worst" 'BEGIN { exit !(w < 0.05) }'
 fi
 
+# ---- real-recording-like data: sparse preset, points, vsncal crb extensions ----
+"$SIM" --preset sparse --out "$tmp/sp" >"$tmp/sp.txt" 2>&1
+check "sparse preset simulates" [ $? -eq 0 ]
+grep '^pairs' "$tmp/sp.txt" | sed 's/^/# sparse /'
+check "sparse pairs share 1..16 whole-wand frames" awk '/^pairs/ {
+    n = 0; for (i = 5; i <= NF; i += 2) { v = $(i + 1) + 0; if (v < 1 || v > 16) exit 1; n++ }
+    exit n != 6 }' "$tmp/sp.txt"
+for f in points.csv truth/points.csv truth/cameras/cam3.yaml; do
+  check "sparse dataset has $f" [ -s "$tmp/sp/$f" ]
+done
+check "points.csv header" bash -c "head -1 '$tmp/sp/points.csv' | grep -qx 'point,camera,u,v'"
+VSNCAL=$BIN/vsncal
+if [ -x "$VSNCAL" ]; then
+  "$VSNCAL" crb "$tmp/sp" --sigma 1.5 >"$tmp/crb_p.txt" 2>&1 &&
+    "$VSNCAL" crb "$tmp/sp" --sigma 1.5 --no-points >"$tmp/crb_n.txt" 2>&1 &&
+    "$VSNCAL" crb "$tmp/sp" --sigma 1.5 --frames any --free-intrinsics focal >"$tmp/crb_f.txt" 2>&1
+  check "crb with points, without, free focal run" [ $? -eq 0 ]
+  check "crb uses the 300 points" grep -q ' 300 points' "$tmp/crb_p.txt"
+  rms() { awk '/^RMS over/ { print $5 }' "$1"; }
+  echo "# crb sparse sigma 1.5: $(rms "$tmp/crb_n.txt") mm without points, $(rms "$tmp/crb_p.txt")" \
+    "mm with, $(rms "$tmp/crb_f.txt") mm any frames + focal free"
+  check "points lower the bound" awk -v a="$(rms "$tmp/crb_p.txt")" -v b="$(rms "$tmp/crb_n.txt")" \
+    'BEGIN { exit !(a < b) }'
+  check "free focal prints fx bounds" grep -q 'cam3 .*fx .* +- ' "$tmp/crb_f.txt"
+  "$VSNCAL" crb "$tmp/sp" --sigma 1 --frames some >/dev/null 2>"$tmp/err"
+  check "crb --frames some is an error" grep -q 'expected full or any' "$tmp/err"
+  "$VSNCAL" calibrate "$tmp/sp" -o "$tmp/sp/calib.yaml" >/dev/null 2>&1
+  echo "# vsncal calibrate on the sparse preset: exit $? (issue 14: 3 until few-frame pairs work)"
+fi
+"$SIM" --preset sparse --frames 200 --out "$tmp/sp2" >/dev/null 2>"$tmp/err"
+check "--frames beyond an explicit wand path is an error" grep -q 'wand_path has 100 frames' "$tmp/err"
+
 # ---- live publishing inside a network namespace ----
 DUMP=$BUILD/tests/edge/vsn_blobs_dump
 if [ ! -x "$DUMP" ]; then
