@@ -14,23 +14,22 @@ namespace vsn {
 namespace {
 
 void Usage(FILE* out) {
-  std::fprintf(
-      out,
-      "usage: vsncal crb DATASET_DIR --sigma PX [--ref N] [--frames full|any]\n"
-      "                  [--free-intrinsics focal|focal,center|all] [--no-points]\n\n"
-      "The Cramer-Rao bound of every camera centre (reference camera fixed, scale\n"
-      "from the wand) for pixel noise PX per coordinate, from DATASET_DIR/truth:\n"
-      "the Jacobian of the global bundle adjustment at the true poses, wand\n"
-      "positions and (with points.csv and truth/points.csv) unpaired points, the\n"
-      "wand frames and points marginalised.\n"
-      "  --frames full   frames where >= 2 cameras see the whole wand (default)\n"
-      "  --frames any    frames whose labelled observations come from >= 2 cameras\n"
-      "                  and give more than 5 scalars (--all-frames: the same)\n"
-      "  --free-intrinsics focal|focal,center|all\n"
-      "                  every camera's fx, fy / and cx, cy / every parameter free\n"
-      "                  too, at the true intrinsics (truth/cameras/ when present),\n"
-      "                  no prior; prints their bounds\n"
-      "  --no-points     leave points.csv out\n");
+  std::fprintf(out,
+               "usage: vsncal crb DATASET_DIR --sigma PX [--ref N] [--frames full|any]\n"
+               "                  [--free-intrinsics focal|focal,center|all] [--no-points]\n\n"
+               "The Cramer-Rao bound of every camera centre (reference camera fixed, scale\n"
+               "from the wand) for pixel noise PX per coordinate, from DATASET_DIR/truth:\n"
+               "the Jacobian of the global bundle adjustment at the true poses, wand\n"
+               "positions and (with points.csv and truth/points.csv) unpaired points, the\n"
+               "wand frames and points marginalised.\n"
+               "  --frames full   frames where >= 2 cameras see the whole wand (default)\n"
+               "  --frames any    frames whose labelled observations come from >= 2 cameras\n"
+               "                  and give more than 5 scalars (--all-frames: the same)\n"
+               "  --free-intrinsics focal|focal,center|all\n"
+               "                  every camera's fx, fy / and cx, cy / every parameter free\n"
+               "                  too, at the true intrinsics (truth/cameras/ when present),\n"
+               "                  no prior; prints their bounds\n"
+               "  --no-points     leave points.csv out\n");
 }
 
 int RunCrb(int argc, char** argv) {
@@ -133,10 +132,9 @@ int RunCrb(int argc, char** argv) {
       "p %d%s\n",
       sigma, ref, crb.num_frames, frames == CrbFrames::kFull ? "full" : "any", crb.num_points,
       crb.num_residuals, crb.num_parameters,
-      free.Any() ? (free.all ? ", all intrinsics free"
-                             : free.center ? (free.focal ? ", focal and center free"
-                                                         : ", center free")
-                                           : ", focal free")
+      free.Any() ? (free.all      ? ", all intrinsics free"
+                    : free.center ? (free.focal ? ", focal and center free" : ", center free")
+                                  : ", focal free")
                  : "");
   std::printf("%-6s %10s %10s %10s %12s\n", "camera", "std x mm", "std y mm", "std z mm",
               "3-D rms mm");

@@ -189,8 +189,8 @@ namespace {
 // One observation's 2 x (structure) and 2 x (camera-side) Jacobian rows.
 struct ObsJacobian {
   int camera = 0;
-  Eigen::Matrix<double, 2, Eigen::Dynamic> structure;  // 2 x 5 (wand frame) or 2 x 3 (point)
-  Eigen::Matrix<double, 2, 6> pose;                    // [dq (Ceres tangent), dt]
+  Eigen::Matrix<double, 2, Eigen::Dynamic> structure;   // 2 x 5 (wand frame) or 2 x 3 (point)
+  Eigen::Matrix<double, 2, 6> pose;                     // [dq (Ceres tangent), dt]
   Eigen::Matrix<double, 2, Eigen::Dynamic> intrinsics;  // 2 x (the model's parameters)
 };
 
@@ -243,8 +243,8 @@ void AddBlockInformation(const std::vector<ObsJacobian>& rows, const std::vector
   const double tol = 1e-12 * std::max(1.0, ev.maxCoeff());
   Eigen::VectorXd inv(ns);
   for (int i = 0; i < ns; ++i) inv[i] = ev[i] > tol ? 1.0 / ev[i] : 0.0;
-  const Eigen::MatrixXd Hss_pinv = eig.eigenvectors() * inv.asDiagonal() *
-                                   eig.eigenvectors().transpose();
+  const Eigen::MatrixXd Hss_pinv =
+      eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
   const Eigen::MatrixXd Hcs = Jc.transpose() * Js;
   const Eigen::MatrixXd Sl = Jc.transpose() * Jc - Hcs * Hss_pinv * Hcs.transpose();
   for (size_t a = 0; a < cols.size(); ++a)
@@ -340,7 +340,8 @@ bool ComputeCrb(const CrbProblem& pb, const CrbOptions& options, CrbResult* resu
   // Wand frames: the observations of each frame.
   std::map<int64_t, std::vector<const MarkerObservation*>> by_frame;
   for (const MarkerObservation& o : pb.obs)
-    if (o.camera >= 0 && o.camera < m && o.marker >= 0 && o.marker < static_cast<int>(offsets.size()))
+    if (o.camera >= 0 && o.camera < m && o.marker >= 0 &&
+        o.marker < static_cast<int>(offsets.size()))
       by_frame[o.frame].push_back(&o);
   for (size_t i = 0; i < pb.frames.size(); ++i) {
     auto it = by_frame.find(pb.frames[i]);
@@ -368,9 +369,8 @@ bool ComputeCrb(const CrbProblem& pb, const CrbOptions& options, CrbResult* resu
       }));
       ObsJacobian row;
       row.camera = c;
-      if (!EvaluateObservation(cost.get(),
-                               {cam.params.data(), pose[c].q, pose[c].t, point, dir}, {3, 3}, plus,
-                               static_cast<int>(cam.params.size()), pose[c].q, &row))
+      if (!EvaluateObservation(cost.get(), {cam.params.data(), pose[c].q, pose[c].t, point, dir},
+                               {3, 3}, plus, static_cast<int>(cam.params.size()), pose[c].q, &row))
         continue;
       rows.push_back(row);
       ++cams[c];
@@ -387,7 +387,8 @@ bool ComputeCrb(const CrbProblem& pb, const CrbOptions& options, CrbResult* resu
   for (size_t i = 0; i < pb.point_ids.size(); ++i) point_of[pb.point_ids[i]] = static_cast<int>(i);
   std::map<int64_t, std::vector<int>> by_point;  // id -> cameras
   for (const UnpairedObservation& o : pb.point_obs)
-    if (o.camera >= 0 && o.camera < m && point_of.count(o.point)) by_point[o.point].push_back(o.camera);
+    if (o.camera >= 0 && o.camera < m && point_of.count(o.point))
+      by_point[o.point].push_back(o.camera);
   for (const auto& [id, cams] : by_point) {
     const Eigen::Vector3d x = ref_from_world * pb.points[point_of[id]];
     double point[3] = {x.x(), x.y(), x.z()};
@@ -429,21 +430,21 @@ bool ComputeCrb(const CrbProblem& pb, const CrbOptions& options, CrbResult* resu
   // Cholesky; a tiny pivot means a direction the observations do not fix.
   const Eigen::VectorXd d = S.diagonal();
   const bool positive = (d.array() > 0).all();
-  const Eigen::VectorXd scale = positive ? Eigen::VectorXd(d.cwiseSqrt().cwiseInverse())
-                                         : Eigen::VectorXd::Ones(dim);
+  const Eigen::VectorXd scale =
+      positive ? Eigen::VectorXd(d.cwiseSqrt().cwiseInverse()) : Eigen::VectorXd::Ones(dim);
   const Eigen::MatrixXd Ss = scale.asDiagonal() * S * scale.asDiagonal();
   Eigen::LLT<Eigen::MatrixXd> llt(Ss);
   if (!positive || llt.info() != Eigen::Success ||
       !(Eigen::MatrixXd(llt.matrixL()).diagonal().array().square().minCoeff() > 1e-12)) {
     if (error)
-      *error = "crb: the information matrix is singular (a camera or an intrinsic parameter is "
-               "not constrained by the observations)";
+      *error =
+          "crb: the information matrix is singular (a camera or an intrinsic parameter is "
+          "not constrained by the observations)";
     return false;
   }
   const double s2 = options.sigma * options.sigma;
-  const Eigen::MatrixXd cov = s2 * scale.asDiagonal() *
-                              llt.solve(Eigen::MatrixXd::Identity(dim, dim)) *
-                              scale.asDiagonal();
+  const Eigen::MatrixXd cov =
+      s2 * scale.asDiagonal() * llt.solve(Eigen::MatrixXd::Identity(dim, dim)) * scale.asDiagonal();
   ceres::QuaternionManifold qm;
   for (int c = 0; c < m; ++c) {
     if (intr_index[c] >= 0) {

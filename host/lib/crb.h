@@ -80,9 +80,9 @@ struct CrbProblem {
 };
 
 struct CrbOptions {
-  double sigma = 1.0;            // pixel noise, px per coordinate
-  int reference = 0;             // the camera held fixed (the gauge)
-  FreeIntrinsics intrinsics;     // free intrinsics (default: all fixed)
+  double sigma = 1.0;         // pixel noise, px per coordinate
+  int reference = 0;          // the camera held fixed (the gauge)
+  FreeIntrinsics intrinsics;  // free intrinsics (default: all fixed)
 };
 
 struct CrbResult {

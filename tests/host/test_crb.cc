@@ -117,11 +117,12 @@ void test_matches_bundle_covariance(void** /*state*/) {
     const vsn::CrbResult res = MustCrb(pb, o);
     double worst = 0;
     for (size_t c = 1; c < pb.cameras.size(); ++c)
-      worst = std::max(worst, (res.center_cov_ref[c] - cov.center_cov[c]).norm() /
-                                  cov.center_cov[c].norm());
-    std::printf("intrinsics %s: %d frames, centre covariance vs ComputeCameraCovariance: worst "
-                "relative difference %.2e\n",
-                free ? "free" : "fixed", res.num_frames, worst);
+      worst = std::max(
+          worst, (res.center_cov_ref[c] - cov.center_cov[c]).norm() / cov.center_cov[c].norm());
+    std::printf(
+        "intrinsics %s: %d frames, centre covariance vs ComputeCameraCovariance: worst "
+        "relative difference %.2e\n",
+        free ? "free" : "fixed", res.num_frames, worst);
     assert_true(worst < 1e-6);
   }
 }
@@ -152,8 +153,8 @@ void test_points_match_ceres_covariance(void** /*state*/) {
   int wand_residuals = 0;
   for (const auto& o : pb.obs) {
     auto& w = wand[frame_of[o.frame]];
-    const Eigen::Vector3d x = Eigen::Vector3d(w[0], w[1], w[2]) +
-                              offsets[o.marker] * Eigen::Vector3d(w[3], w[4], w[5]);
+    const Eigen::Vector3d x =
+        Eigen::Vector3d(w[0], w[1], w[2]) + offsets[o.marker] * Eigen::Vector3d(w[3], w[4], w[5]);
     Eigen::Vector2d uv;
     assert_true(pb.cameras[o.camera].ImgFromCam(pose[o.camera].ToRigid() * x, &uv));
     problem.AddResidualBlock(
@@ -163,8 +164,7 @@ void test_points_match_ceres_covariance(void** /*state*/) {
                                 return vsn::WandMarkerReprojection<Model>::Create(
                                     uv, offsets[o.marker]);
                               }),
-        nullptr, intr[o.camera].data(), pose[o.camera].q, pose[o.camera].t, w.data(),
-        w.data() + 3);
+        nullptr, intr[o.camera].data(), pose[o.camera].q, pose[o.camera].t, w.data(), w.data() + 3);
     ++wand_residuals;
   }
   std::vector<std::array<double, 3>> pts(pb.points.size());
@@ -177,14 +177,13 @@ void test_points_match_ceres_covariance(void** /*state*/) {
     Eigen::Vector2d uv;
     assert_true(pb.cameras[o.camera].ImgFromCam(
         pose[o.camera].ToRigid() * Eigen::Vector3d(p[0], p[1], p[2]), &uv));
-    problem.AddResidualBlock(vsn::VisitCameraModel(pb.cameras[o.camera].model,
-                                                   [&](auto model) {
-                                                     using Model = decltype(model);
-                                                     return vsn::PointReprojection<Model>::Create(
-                                                         uv);
-                                                   }),
-                             nullptr,
-                             intr[o.camera].data(), pose[o.camera].q, pose[o.camera].t, p.data());
+    problem.AddResidualBlock(
+        vsn::VisitCameraModel(pb.cameras[o.camera].model,
+                              [&](auto model) {
+                                using Model = decltype(model);
+                                return vsn::PointReprojection<Model>::Create(uv);
+                              }),
+        nullptr, intr[o.camera].data(), pose[o.camera].q, pose[o.camera].t, p.data());
   }
   for (int c = 0; c < m; ++c) {
     problem.SetManifold(pose[c].q, new ceres::QuaternionManifold);
@@ -239,9 +238,10 @@ void test_points_match_ceres_covariance(void** /*state*/) {
     const Eigen::Map<const Eigen::Matrix2d> ref(f);
     worst_focal = std::max(worst_focal, (res.intrinsic_cov[c] - ref).norm() / ref.norm());
   }
-  std::printf("%d wand observations, %zu point observations (%d points): pose covariance vs "
-              "ceres::Covariance worst relative difference %.2e, focal %.2e\n",
-              wand_residuals, pb.point_obs.size(), res.num_points, worst, worst_focal);
+  std::printf(
+      "%d wand observations, %zu point observations (%d points): pose covariance vs "
+      "ceres::Covariance worst relative difference %.2e, focal %.2e\n",
+      wand_residuals, pb.point_obs.size(), res.num_points, worst, worst_focal);
   assert_true(worst < 1e-5);
   assert_true(worst_focal < 1e-5);
 }

@@ -737,8 +737,8 @@ void test_scale(void** /*state*/) {
 // (visibility rules) has a row; they reach points.csv and truth/points.csv.
 void test_points(void** /*state*/) {
   for (double noise : {0.0, 0.5}) {
-    const Scene s = MustPreset("ring:cameras=5,frames=20,points=80,clean=1,noise=" +
-                               std::to_string(noise));
+    const Scene s =
+        MustPreset("ring:cameras=5,frames=20,points=80,clean=1,noise=" + std::to_string(noise));
     const SimResult r = MustSimulate(s);
     assert_int_equal(r.truth.points.size(), 80);
     std::map<int64_t, int> cams;
@@ -757,9 +757,10 @@ void test_points(void** /*state*/) {
         visible += ProjectVisible(s, static_cast<int>(c), r.truth.points[i], &uv) ? 1 : 0;
       }
     }
-    std::printf("# points, noise %.1f: %zu points, %zu observations (%d visible), worst |uv - "
-                "projection| %.3g px\n",
-                noise, r.truth.points.size(), r.dataset.points.size(), visible, worst);
+    std::printf(
+        "# points, noise %.1f: %zu points, %zu observations (%d visible), worst |uv - "
+        "projection| %.3g px\n",
+        noise, r.truth.points.size(), r.dataset.points.size(), visible, worst);
     assert_int_equal(visible, static_cast<int>(r.dataset.points.size()));
     assert_true(noise == 0 ? worst < 1e-3 : worst < 5 * noise);
   }
@@ -854,9 +855,10 @@ void test_annex_preset(void** /*state*/) {
       dist += (r.truth.wand_markers[f][1] - s.cameras[6].cam_from_world.Center()).norm();
       ++n;
     }
-  std::printf("# annex: camera 12 whole-wand frames %d, shared with camera 6 %d (mean distance "
-              "from camera 6 %.1f m); ring pairs >= %d\n",
-              cov.full_wand_frames[12], cov.Pair(6, 12), dist / n, ring_pairs_min);
+  std::printf(
+      "# annex: camera 12 whole-wand frames %d, shared with camera 6 %d (mean distance "
+      "from camera 6 %.1f m); ring pairs >= %d\n",
+      cov.full_wand_frames[12], cov.Pair(6, 12), dist / n, ring_pairs_min);
   assert_true(cov.Pair(6, 12) >= 100 && cov.Pair(6, 12) <= 1000);
   assert_true(dist / n > 5);
   assert_true(ring_pairs_min >= 30);
@@ -894,9 +896,10 @@ void test_misplaced(void** /*state*/) {
     dmax = std::max(dmax, d);
   }
   const double rate = static_cast<double>(moved) / (moved + wand);
-  std::printf("# misplaced 5 %%: %d of %d wand blobs (%.2f %%), moved %.1f..%.1f px from the "
-              "nearest marker\n",
-              moved, moved + wand, 100 * rate, dmin, dmax);
+  std::printf(
+      "# misplaced 5 %%: %d of %d wand blobs (%.2f %%), moved %.1f..%.1f px from the "
+      "nearest marker\n",
+      moved, moved + wand, 100 * rate, dmin, dmax);
   assert_true(rate > 0.04 && rate < 0.06);
   assert_true(dmax <= 50 + 1e-6 && dmax > 40);
   assert_true(dmin >= 0);
@@ -945,9 +948,9 @@ void test_new_options_deterministic(void** /*state*/) {
   WriteAll(MustPreset(spec + ",seed=5"), d1);
   WriteAll(MustPreset(spec + ",seed=5"), d2);
   WriteAll(MustPreset(spec + ",seed=6"), d3);
-  for (const char* f : {"/ds/blobs.csv", "/ds/points.csv", "/ds/cameras/cam0.yaml",
-                        "/ds/truth/points.csv", "/ds/truth/blobs_labelled.csv",
-                        "/ds/truth/cameras/cam3.yaml", "/ds/truth/scene.yaml"})
+  for (const char* f :
+       {"/ds/blobs.csv", "/ds/points.csv", "/ds/cameras/cam0.yaml", "/ds/truth/points.csv",
+        "/ds/truth/blobs_labelled.csv", "/ds/truth/cameras/cam3.yaml", "/ds/truth/scene.yaml"})
     assert_true(SameFile(d1 + f, d2 + f));
   assert_false(SameFile(d1 + "/ds/blobs.csv", d3 + "/ds/blobs.csv"));
   assert_false(SameFile(d1 + "/ds/points.csv", d3 + "/ds/points.csv"));

@@ -145,8 +145,8 @@ int main(int argc, char** argv) {
   if (frames >= 0 && !scene.wand_path.empty()) {
     // An explicit path (sparse, annex, scene files with wand_path) is cut, never extended.
     if (frames > static_cast<long long>(scene.wand_path.size())) {
-      std::fprintf(stderr, "vsnsim: --frames %lld: the scene's wand_path has %zu frames\n",
-                   frames, scene.wand_path.size());
+      std::fprintf(stderr, "vsnsim: --frames %lld: the scene's wand_path has %zu frames\n", frames,
+                   scene.wand_path.size());
       return 1;
     }
     scene.wand_path.resize(static_cast<size_t>(frames));

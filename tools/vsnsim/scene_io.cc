@@ -247,8 +247,8 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
           !rd.Number(imp["reorder_rate"], "imperfections.reorder_rate", &p.reorder_rate, false) ||
           !rd.Number(imp["misplaced_rate"], "imperfections.misplaced_rate", &p.misplaced_rate,
                      false) ||
-          !rd.Number(imp["intrinsics_error"], "imperfections.intrinsics_error",
-                     &p.intrinsics_error, false))
+          !rd.Number(imp["intrinsics_error"], "imperfections.intrinsics_error", &p.intrinsics_error,
+                     false))
         return false;
     }
     std::string why;

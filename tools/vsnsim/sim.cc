@@ -265,8 +265,8 @@ void SimulatePoints(const Scene& scene, const std::vector<CamCache>& caches,
       Eigen::Vector2d uv;
       double dist = 0;
       if (!ProjectCached(scene, caches[c], p, &uv, &dist)) continue;
-      Rng nrng(Hash(scene.seed, kStreamPointNoise, static_cast<uint64_t>(k),
-                    static_cast<uint64_t>(c)));
+      Rng nrng(
+          Hash(scene.seed, kStreamPointNoise, static_cast<uint64_t>(k), static_cast<uint64_t>(c)));
       if (imp.drop_rate > 0 && nrng.Uniform() < imp.drop_rate) continue;
       if (imp.pixel_noise > 0) {
         uv.x() += imp.pixel_noise * nrng.Gaussian();
@@ -425,7 +425,8 @@ bool ValidateScene(const Scene& s, std::string* error) {
       !(imp.duplicate_rate >= 0) || imp.duplicate_rate > 1 || !(imp.reorder_rate >= 0) ||
       imp.reorder_rate > 1 || !(imp.misplaced_rate >= 0) || imp.misplaced_rate > 1 ||
       !(imp.intrinsics_error >= 0) || imp.intrinsics_error > 0.5)
-    return fail("imperfections out of range (rates in [0,1], sigmas >= 0, intrinsics_error <= 0.5)");
+    return fail(
+        "imperfections out of range (rates in [0,1], sigmas >= 0, intrinsics_error <= 0.5)");
   if (s.num_points < 0 || s.num_points > 1000000) return fail("points must be in 0..10^6");
   if (!s.wand_path.empty()) {
     if (static_cast<int>(s.wand_path.size()) != s.num_frames)
