@@ -118,7 +118,11 @@ bool TriangulateWand(const BundleState& st, const std::vector<View>& views, doub
       poses.push_back(st.cam_from_ref[v.camera]);
       uv.push_back(v.uv[k]);
     }
-    if (!TriangulatePoint(cams, poses, uv, &X[k], 3, &info[k])) return false;
+    // Linear only for the first, loose pass; refined with its covariance for
+    // the chi-square gate.
+    if (!TriangulatePoint(cams, poses, uv, &X[k], sigma > 0 ? 2 : 0,
+                          sigma > 0 ? &info[k] : nullptr))
+      return false;
   }
   const double L = st.offsets.back();
   const Eigen::Vector3d d = (X[nm - 1] - X[0]).normalized();
