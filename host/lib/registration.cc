@@ -371,12 +371,20 @@ class Registrar {
       }
     }
     if (xa.size() < 8) return 0;
-    RansacOptions ro;
+    // A generous threshold can let a wrong essential matrix (fit partly to
+    // a 2-marker wand's wrong matchings) win with its points behind the
+    // cameras: three thresholds, the most inliers in front wins.
     const double fa = cameras_[a].MeanFocal(), fb = cameras_[b].MeanFocal();
-    ro.max_error = opt_.ransac_sigmas * opt_.pixel_sigma * std::sqrt(1 / (fa * fa) + 1 / (fb * fb));
-    ro.max_trials = 2000;
-    ro.seed = opt_.seed;
-    const RelativePoseResult rp = EstimateRelativePose(xa, xb, ro);
+    RelativePoseResult rp;
+    for (double k : {1.0, 0.5, 0.25}) {
+      RansacOptions ro;
+      ro.max_error =
+          k * opt_.ransac_sigmas * opt_.pixel_sigma * std::sqrt(1 / (fa * fa) + 1 / (fb * fb));
+      ro.max_trials = 2000;
+      ro.seed = opt_.seed;
+      RelativePoseResult r = EstimateRelativePose(xa, xb, ro);
+      if (r.ok && (!rp.ok || r.num_inliers > rp.num_inliers)) rp = std::move(r);
+    }
     if (!rp.ok) return 0;
     // Conditioning: the median triangulation angle of the inliers.
     std::vector<double> angles;
