@@ -697,6 +697,11 @@ BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma) {
   b.sparse_schur = opt.sparse_schur;
   b.use_ceres = opt.ceres_ba;
   b.verbose = opt.verbose;
+  // Intrinsics that are only guesses are refined in the robust passes too:
+  // the inliers, the partial views and the frames' gates are then decided
+  // with the intrinsics the final pass will have.
+  b.refine_intrinsics = opt.refine_intrinsics;
+  b.prior_sigma_px = std::max(sigma, 0.05);
   return b;
 }
 
