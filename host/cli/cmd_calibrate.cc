@@ -222,6 +222,10 @@ int RunCalibrate(int argc, char** argv) {
     std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
     return 1;
   }
+  if (!result.input_error.empty()) {
+    std::fprintf(stderr, "vsncal calibrate: %s; nothing written\n", result.input_error.c_str());
+    return 1;
+  }
   if (!result.usable) {
     std::fprintf(stderr, "vsncal calibrate: no usable calibration: %s\n", result.why.c_str());
   }
@@ -232,6 +236,15 @@ int RunCalibrate(int argc, char** argv) {
   if (!quiet) {
     PrintTables(result);
     std::printf("wrote %s\n", output.c_str());
+  }
+  // The verdict: per camera pass / warn / fail with the next step.
+  bool failed = false;
+  for (int c = 0; c < result.num_cameras; ++c) {
+    if (c >= static_cast<int>(result.verdict.size()) || result.verdict[c] == "pass") continue;
+    failed = failed || result.verdict[c] == "fail";
+    if (result.cameras[c].calibrated)
+      std::fprintf(stderr, "vsncal calibrate: cam%d %s: %s\n", c,
+                   result.verdict[c] == "fail" ? "FAIL" : "warning", result.next_step[c].c_str());
   }
   if (!result.all_calibrated) {
     for (int c = 0; c < result.num_cameras; ++c) {
@@ -244,7 +257,7 @@ int RunCalibrate(int argc, char** argv) {
                    DescribeComponents(result.components).c_str());
     return 3;
   }
-  return 0;
+  return failed ? 3 : 0;
 }
 
 const bool kRegistered = RegisterCommand(

@@ -682,6 +682,115 @@ bool SolveChecked(const BundleOptions& options, BundleState* st, BundleSummary* 
   return SolveBundle(options, st, summary);
 }
 
+// The median of v (0 when empty).
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// What the user typed against what the data say:
+//   - a 3-marker wand's AB:BC ratio: B triangulated freely between A and C
+//     (the overall length sets the scale and cannot be checked);
+//   - a camera whose pairwise fits are all far above the others' (a
+//     mistyped focal length or the wrong camera file);
+//   - per camera, its RMS against the median (flags relative to the noise).
+void CheckInputs(const Dataset& ds, const std::vector<PairCalibration>& pairs,
+                 CalibrationResult* R) {
+  const int m = R->num_cameras;
+  R->verdict.assign(m, "pass");
+  R->next_step.assign(m, "");
+  // Pairwise RMS per camera against the median over all pairs.
+  std::vector<double> all;
+  std::vector<std::vector<double>> per(m);
+  for (const PairCalibration& p : pairs) {
+    if (!p.ok || p.cam_a < 0 || p.cam_b < 0 || p.cam_a >= m || p.cam_b >= m) continue;
+    all.push_back(p.rms_px);
+    per[p.cam_a].push_back(p.rms_px);
+    per[p.cam_b].push_back(p.rms_px);
+  }
+  const double med_pair = Median(all);
+  char buf[320];
+  for (int c = 0; c < m && med_pair > 0; ++c) {
+    if (per[c].size() < 2) continue;
+    const double lo = *std::min_element(per[c].begin(), per[c].end());
+    const double hi = *std::max_element(per[c].begin(), per[c].end());
+    if (lo > 3 * med_pair && lo > 0.5) {
+      std::snprintf(buf, sizeof buf,
+                    "pairwise RMS %.2f-%.2f px against a median of %.2f: check "
+                    "cameras/cam%d.yaml (a mistyped focal length or another camera's file)",
+                    lo, hi, med_pair, c);
+      R->verdict[c] = "fail";
+      R->next_step[c] = buf;
+      if (!R->cameras[c].calibrated) R->cameras[c].reason += std::string("; ") + buf;
+    }
+  }
+  // Per-camera RMS against the median of the calibrated cameras.
+  std::vector<double> rms;
+  for (const auto& cc : R->cameras)
+    if (cc.calibrated) rms.push_back(cc.rms_px);
+  const double med_rms = Median(rms);
+  for (int c = 0; c < m; ++c) {
+    const auto& cc = R->cameras[c];
+    if (!cc.calibrated) {
+      R->verdict[c] = "fail";
+      if (R->next_step[c].empty()) R->next_step[c] = cc.reason;
+      continue;
+    }
+    if (R->verdict[c] == "fail" || med_rms <= 0 || rms.size() < 3) continue;
+    // Relative to the noise: 25 % above the median RMS and significant for
+    // the camera's count (chi-square, z > 5), or 80 % above: fail.
+    const double k = cc.rms_px / med_rms;
+    const double z = (k * k - 1) * std::sqrt(std::max(cc.observations, 1) / 1.0);
+    if ((k > 1.25 && z > 5) || k > 1.8) {
+      std::snprintf(buf, sizeof buf,
+                    "RMS %.2f px, %.1fx the median: re-check its intrinsics (cameras/cam%d.yaml)",
+                    cc.rms_px, k, c);
+      R->verdict[c] = k > 1.8 ? "fail" : "warn";
+      R->next_step[c] = buf;
+    }
+  }
+  // The wand's AB:BC ratio, from freely triangulated frames.
+  if (ds.wand.markers == 3 && !R->state.frames.empty()) {
+    const BundleState& s = R->state;
+    std::vector<std::vector<std::vector<int>>> by(s.frames.size(), std::vector<std::vector<int>>(3));
+    for (size_t i = 0; i < s.obs.size(); ++i) {
+      const BundleObservation& o = s.obs[i];
+      if (s.Used(o) && !s.frames[o.frame_index].is_point && o.marker >= 0 && o.marker < 3)
+        by[o.frame_index][o.marker].push_back(static_cast<int>(i));
+    }
+    std::vector<double> ratios;
+    for (size_t f = 0; f < s.frames.size(); ++f) {
+      Eigen::Vector3d X[3];
+      bool ok = true;
+      for (int k = 0; k < 3 && ok; ++k) {
+        std::vector<const Camera*> cams;
+        std::vector<Rigid3d> poses;
+        std::vector<Eigen::Vector2d> uv;
+        for (int i : by[f][k]) {
+          cams.push_back(&s.cameras[s.obs[i].camera]);
+          poses.push_back(s.cam_from_ref[s.obs[i].camera]);
+          uv.push_back(s.obs[i].uv);
+        }
+        ok = cams.size() >= 2 && TriangulatePoint(cams, poses, uv, &X[k], 2);
+      }
+      const double bc = ok ? (X[2] - X[1]).norm() : 0;
+      if (ok && bc > 0) ratios.push_back((X[1] - X[0]).norm() / bc);
+    }
+    if (ratios.size() >= 10) {
+      R->observed_ab_bc = Median(ratios);
+      const double spec = ds.wand.L_AB / ds.wand.L_BC;
+      if (std::abs(std::log(R->observed_ab_bc / spec)) > 0.05) {
+        std::snprintf(buf, sizeof buf,
+                      "observed AB:BC = %.2f, wand.yaml says %.2f: check wand.yaml (its L_AB and "
+                      "L_BC; the overall length sets the scale and cannot be checked)",
+                      R->observed_ab_bc, spec);
+        R->input_error = buf;
+      }
+    }
+  }
+}
+
 BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma);
 bool SolveRobust(const CalibrateOptions& opt, double sigma, BundleState* st, BundleSummary* bs) {
   return SolveChecked(RobustOptions(opt, sigma), st, bs);
@@ -759,9 +868,42 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     ro.pixel_sigma = opt.assumed_sigma_px;
     ro.labels_ambiguous = full_views.labels_ambiguous;
     ro.seed = opt.seed;
-    const RegistrationResult rr = RegisterCameras(
-        ds.cameras, RegistrationItems(full_views, ds.points, m, nm), ds.wand.Offsets(), ref,
+    // The reference camera alone in its component: the largest component of
+    // the graph is the start (its poses chained from its first camera), the
+    // reference is registered onto it like any other camera.
+    int start = ref;
+    {
+      size_t own = 0, largest = 0;
+      int largest_i = -1;
+      for (size_t k = 0; k < R.components.size(); ++k) {
+        const auto& comp = R.components[k];
+        if (std::find(comp.begin(), comp.end(), ref) != comp.end()) own = comp.size();
+        if (comp.size() > largest) {
+          largest = comp.size();
+          largest_i = static_cast<int>(k);
+        }
+      }
+      if (own < 2 && largest >= 2) {
+        start = R.components[largest_i][0];
+        const ShortestPaths p2 = Dijkstra(graph, start);
+        initial = ChainPoses(graph, p2);
+        for (int c = 0; c < m; ++c) R.cameras[c].init = InitDescription(p2, c);
+      }
+    }
+    RegistrationResult rr = RegisterCameras(
+        ds.cameras, RegistrationItems(full_views, ds.points, m, nm), ds.wand.Offsets(), start,
         initial, ro);
+    if (rr.why.empty() && start != ref) {
+      if (rr.cam_from_ref[ref]) {
+        // back into the reference camera's frame
+        const Rigid3d start_from_ref = rr.cam_from_ref[ref]->Inverse();
+        for (auto& p : rr.cam_from_ref)
+          if (p) p = *p * start_from_ref;
+        rr.reference = ref;
+      } else {
+        rr.reference = start;
+      }
+    }
     if (rr.why.empty()) {
       for (int c = 0; c < m; ++c) {
         if (!rr.how[c].empty()) R.cameras[c].init = rr.how[c];
@@ -1170,6 +1312,10 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     R.outliers = std::move(out);
   }
   timer.Done("metrics");
+
+  R.state = std::move(st);
+  CheckInputs(ds, pairs, &R);
+  st = std::move(R.state);
 
   int n_cal = 0;
   for (const auto& c : R.cameras) n_cal += c.calibrated ? 1 : 0;

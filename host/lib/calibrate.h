@@ -119,6 +119,12 @@ struct CalibrationResult {
   int num_partial_observations = 0;               // ... labelled by projection
   int num_points = 0;                             // unpaired points (points.csv) in the final BA
   WandIdStats wand_id_stats;
+  // Checks of what the user typed (wand.yaml, camera files) against the data.
+  std::string input_error;  // set: the inputs contradict the data (nothing should be written)
+  double observed_ab_bc = 0;  // 3-marker wand: median |AB| / |BC| of freely triangulated frames
+  // Per camera a verdict: "pass", "warn" or "fail", and what to do (empty on pass).
+  std::vector<std::string> verdict;
+  std::vector<std::string> next_step;
   std::vector<std::pair<std::string, double>> stage_seconds;
   BundleState state;  // the final BA state (reference-camera frame)
 };
