@@ -207,7 +207,7 @@ int RunIntrinsics(int argc, char** argv) {
     for (const auto& v : s.views)
       std::printf("%-32s %10.4f%s\n", v.name.c_str(), v.rms_px, v.rejected ? "  REJECTED" : "");
   }
-  if (!s.usable) {
+  if (!s.usable && !s.implausible) {
     std::fprintf(stderr, "vsncal intrinsics: calibration failed: %s\n", s.message.c_str());
     return 1;
   }
@@ -220,8 +220,9 @@ int RunIntrinsics(int argc, char** argv) {
     for (const auto& n : rejected) std::printf(" %s", n.c_str());
     std::printf("\n");
   }
-  std::printf("model %s, %d views, %d corners, reprojection RMS %.4f px\n",
-              CameraModelName(s.camera.model), s.num_views, s.num_corners, s.rms_px);
+  std::printf("model %s, %d views, %d corners, reprojection RMS %.4f px (corner noise %.3f px)\n",
+              CameraModelName(s.camera.model), s.num_views, s.num_corners, s.rms_px,
+              s.corner_noise_px);
   static const char* kFisheyeNames[] = {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"};
   static const char* kPlumbNames[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
   const char* const* names =
@@ -231,6 +232,10 @@ int RunIntrinsics(int argc, char** argv) {
       std::printf("  %-3s %14.6g\n", names[i], s.camera.params[i]);
     else
       std::printf("  %-3s %14.6g  +- %.3g\n", names[i], s.camera.params[i], s.param_stddev[i]);
+  }
+  if (s.implausible) {
+    std::fprintf(stderr, "vsncal intrinsics: refused, nothing written: %s\n", s.message.c_str());
+    return 1;
   }
   if (!s.message.empty()) std::printf("note: %s\n", s.message.c_str());
   std::printf("%s", FormatCoverage(s).c_str());

@@ -408,7 +408,73 @@ void Calibrate(const BoardSpec& board, int width, int height, const std::vector<
   out->usable = true;
 }
 
+// The plausibility checks of a solved summary (see IntrinsicsOptions): the
+// reasons, "" when none.
+std::string Implausible(const IntrinsicsSummary& s, const IntrinsicsOptions& options) {
+  std::vector<std::string> why;
+  char buf[200];
+  const auto& p = s.camera.params;
+  const double cx = p[2], cy = p[3];
+  if (!(cx >= 0 && cx < s.camera.width && cy >= 0 && cy < s.camera.height)) {
+    std::snprintf(buf, sizeof buf, "principal point (%.1f, %.1f) is outside the %dx%d image", cx,
+                  cy, s.camera.width, s.camera.height);
+    why.push_back(buf);
+  }
+  if (s.param_stddev.size() >= 2) {
+    for (int i = 0; i < 2; ++i) {
+      const double rel = s.param_stddev[i] / std::abs(p[i]);
+      if (!(rel <= options.max_focal_rel_stddev)) {
+        std::snprintf(buf, sizeof buf, "%s %.5g has a standard deviation of %.1f %% (limit %.0f %%)",
+                      i == 0 ? "fx" : "fy", p[i], 100 * rel, 100 * options.max_focal_rel_stddev);
+        why.push_back(buf);
+      }
+    }
+  }
+  if (s.rms_px > options.refuse_min_rms_px &&
+      s.rms_px > options.max_rms_over_noise * s.corner_noise_px) {
+    std::snprintf(buf, sizeof buf,
+                  "reprojection RMS %.3f px is %.0fx the corner noise (%.3f px, from the grids)",
+                  s.rms_px, s.rms_px / std::max(s.corner_noise_px, 1e-9), s.corner_noise_px);
+    why.push_back(buf);
+  }
+  std::string out;
+  for (const auto& w : why) out += (out.empty() ? "" : "; ") + w;
+  return out;
+}
+
 }  // namespace
+
+double CornerNoisePx(const BoardSpec& board, const std::vector<BoardView>& views) {
+  // Fourth differences (1, -4, 6, -4, 1) along rows and columns: zero on any
+  // cubic, so perspective and lens curvature barely enter; the third (1, -3,
+  // 3, -1) on boards with 4 corners a side.
+  const int order = std::min(4, std::max(board.cols, board.rows) - 1);
+  static const double kCoef[5][5] = {
+      {1}, {1, -1}, {1, -2, 1}, {1, -3, 3, -1}, {1, -4, 6, -4, 1}};
+  double weight = 0;
+  for (int k = 0; k <= order; ++k) weight += kCoef[order][k] * kCoef[order][k];
+  std::vector<double> d2;
+  for (const auto& v : views) {
+    if (static_cast<int>(v.corners.size()) != board.NumCorners()) continue;
+    auto at = [&](int i, int j) { return v.corners[j * board.cols + i]; };
+    for (int j = 0; j < board.rows; ++j)
+      for (int i = 0; i + order < board.cols; ++i) {
+        Eigen::Vector2d d = Eigen::Vector2d::Zero();
+        for (int k = 0; k <= order; ++k) d += kCoef[order][k] * at(i + k, j);
+        d2.push_back(d.squaredNorm());
+      }
+    for (int j = 0; j + order < board.rows; ++j)
+      for (int i = 0; i < board.cols; ++i) {
+        Eigen::Vector2d d = Eigen::Vector2d::Zero();
+        for (int k = 0; k <= order; ++k) d += kCoef[order][k] * at(i, j + k);
+        d2.push_back(d.squaredNorm());
+      }
+  }
+  if (d2.empty() || order < 2) return 0.0;
+  std::nth_element(d2.begin(), d2.begin() + d2.size() / 2, d2.end());
+  // |d|^2 ~ weight sigma^2 chi^2(2), whose median is 2 ln 2.
+  return std::sqrt(d2[d2.size() / 2] / (weight * 2.0 * std::log(2.0)));
+}
 
 IntrinsicsSummary CalibrateIntrinsics(const BoardSpec& board, int width, int height,
                                       const std::vector<BoardView>& views,
@@ -432,6 +498,17 @@ IntrinsicsSummary CalibrateIntrinsics(const BoardSpec& board, int width, int hei
   VisitCameraModel(options.model, [&](auto m) {
     Calibrate<decltype(m)>(board, width, height, views, options, &out);
   });
+  if (!out.usable) return out;
+  std::vector<BoardView> kept;
+  for (size_t v = 0; v < views.size() && v < out.views.size(); ++v)
+    if (!out.views[v].rejected) kept.push_back(views[v]);
+  out.corner_noise_px = CornerNoisePx(board, kept);
+  const std::string why = Implausible(out, options);
+  if (!why.empty()) {
+    out.usable = false;
+    out.implausible = true;
+    out.message = why + ": check --board (it counts inner corners)";
+  }
   return out;
 }
 

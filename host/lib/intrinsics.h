@@ -72,6 +72,14 @@ struct IntrinsicsOptions {
   int coverage_cols = 8;       // coverage grid over the image, columns
   int coverage_rows = 6;       // and rows
   int num_threads = 1;         // Ceres threads
+  // Plausibility: a solved result is refused (a wrong --board most often) when
+  // its principal point is outside the image, when fx or fy has a standard
+  // deviation above this fraction of itself, ...
+  double max_focal_rel_stddev = 0.03;
+  // ... or when its RMS is above this many times the corner noise (estimated
+  // from the detected grids alone, CornerNoisePx) and above refuse_min_rms_px.
+  double max_rms_over_noise = 5.0;
+  double refuse_min_rms_px = 0.3;
 };
 
 struct ViewResult {
@@ -84,6 +92,10 @@ struct ViewResult {
 struct IntrinsicsSummary {
   bool usable = false;
   std::string message;  // why not usable; otherwise notes (empty when none)
+  // Solved, but refused by the plausibility checks (message says why and ends
+  // "check --board (it counts inner corners)"); the parameters are the solution.
+  bool implausible = false;
+  double corner_noise_px = 0.0;  // CornerNoisePx of the kept views
   Camera camera;
   double rms_px = 0.0;               // RMS of 2-D corner distances over the kept views
   int num_views = 0;                 // views kept in the final solve
@@ -99,6 +111,12 @@ struct IntrinsicsSummary {
 IntrinsicsSummary CalibrateIntrinsics(const BoardSpec& board, int width, int height,
                                       const std::vector<BoardView>& views,
                                       const IntrinsicsOptions& options);
+
+// The corner noise (pixels, 1 sigma per coordinate) estimated without any
+// camera model: the median of the squared fourth differences of neighbouring
+// corners along the board's rows and columns (zero on a smooth grid; noise
+// sigma gives 70 sigma^2 per coordinate). Strong lens curvature raises it.
+double CornerNoisePx(const BoardSpec& board, const std::vector<BoardView>& views);
 
 // RMS (pixels) of one view's corners under `camera` and the pose; points the
 // model cannot project count as 1e3 px.

@@ -683,6 +683,43 @@ void TestBadInput(void**) {
   assert_false(std::filesystem::exists(out));
 }
 
+// Images of the 12x9 board with --board 9x6: the detector finds a 9x6 part of
+// it in most views and the fit is poor (RMS ~1 px against ~0.05 px corner
+// noise): refused, exit 1, nothing written; the 12x9 board passes (above).
+void TestWrongBoardRefused(void**) {
+  const std::string pinhole = g_tmp + "/pinhole";
+  if (!std::filesystem::exists(pinhole)) RenderFolder(PinholeTruth(), pinhole, "pgm", 11, nullptr);
+  std::string views;  // a failed search takes ~0.5 s each: six images
+  for (int v : {0, 1, 3, 4, 5, 6}) views += " '" + pinhole + "/view0" + std::to_string(v) + ".pgm'";
+  const std::string out = g_tmp + "/wrong_board.yaml";
+  const RunResult r = Vsncal("intrinsics --board 9x6 --square 0.02" + views + " -o '" + out + "'");
+  assert_int_equal(r.code, 1);
+  assert_true(Contains(r.err, "refused, nothing written"));
+  assert_true(Contains(r.err, "x the corner noise"));
+  assert_true(Contains(r.err, "check --board (it counts inner corners)"));
+  assert_false(std::filesystem::exists(out));
+}
+
+// The corner-noise estimate: the noise added to exact grid corners is found
+// (a perspective grid's curvature does not enter).
+void TestCornerNoiseEstimate(void**) {
+  const BoardSpec b = Board();
+  const Camera cam = PinholeTruth();
+  const auto poses = MakePoses(cam, b, 4, 3);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  std::vector<vsn::BoardView> views(poses.size());
+  for (size_t v = 0; v < poses.size(); ++v)
+    for (const auto& p : vsn::BoardPoints(b)) {
+      Eigen::Vector2d uv;
+      assert_true(cam.ImgFromCam(poses[v] * p, &uv));
+      views[v].corners.push_back(uv + Eigen::Vector2d(noise(rng), noise(rng)));
+    }
+  const double est = vsn::CornerNoisePx(b, views);
+  std::printf("corner noise 0.1 px estimated as %.4f px\n", est);
+  assert_true(est > 0.08 && est < 0.12);
+}
+
 void TestConvertRoundTrip(void**) {
   // The paper's intrinsics (k1, k2, mu, mv, u0, v0, k3, k4, k5).
   const std::string paper = "3.992,1.530,189.406,189.345,320.642,240.745,-3.82091,25.2191,-31.1443";
@@ -748,6 +785,8 @@ int main() {
       cmocka_unit_test(TestCommandRejectsForeignView),
       cmocka_unit_test(TestFileKeepsInterchangeKeys),
       cmocka_unit_test(TestBadInput),
+      cmocka_unit_test(TestCornerNoiseEstimate),
+      cmocka_unit_test(TestWrongBoardRefused),
   };
   return cmocka_run_group_tests(tests, SetupGroup, TeardownGroup);
 }
