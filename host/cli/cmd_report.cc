@@ -18,12 +18,15 @@ void PrintHelp(FILE* out) {
       "from the network): the vision graph and its adjacency matrix, the camera layout\n"
       "from above and from the side, the per-camera table (against the simulator's\n"
       "truth when DATASET_DIR/truth exists), each camera's image with its wand\n"
-      "observations, coverage and magnified residuals, histograms of the residuals and\n"
-      "of the wand-length errors, the rejected outliers and the noise sweep of\n"
-      "`make bench` when present. Parts whose inputs are missing are skipped with a note.\n"
+      "observations, coverage (wand markers only, on capture's grid) and magnified\n"
+      "residuals, histograms of the residuals and of the wand-length errors, and the\n"
+      "rejected outliers. Parts whose inputs are missing are skipped with a note.\n"
+      "DATASET_DIR must be of the calibrated network (same cameras and image sizes).\n"
       "  -o FILE          the page to write (atomically)\n"
-      "  --bench FILE     noise-sweep JSON (default: build/bench/calibrate_noise.json\n"
-      "                   or build/bench/*noise*.json if present)\n"
+      "  --developer      also the developer panels: the noise sweep of `make bench`\n"
+      "                   and the k-means++ point selection rings\n"
+      "  --bench FILE     noise-sweep JSON (implies --developer; default with --developer:\n"
+      "                   build/bench/calibrate_noise.json or build/bench/*noise*.json)\n"
       "  --title TEXT     page title\n"
       "  --tolerance PX   triangulation match tolerance for residuals (default 3 px,\n"
       "                   or 6x the calibration's RMS if larger)\n");
@@ -49,8 +52,11 @@ int RunReport(int argc, char** argv) {
       return 0;
     } else if (a == "-o" || a == "--output") {
       if (!value(&output)) return usage(a + " needs a file");
+    } else if (a == "--developer") {
+      options.developer = true;
     } else if (a == "--bench") {
       if (!value(&options.bench_json)) return usage(a + " needs a file");
+      options.developer = true;
     } else if (a == "--title") {
       if (!value(&options.title)) return usage(a + " needs a text");
     } else if (a == "--tolerance") {

@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 
 #include "host/lib/io_util.h"
+#include "host/lib/pairwise.h"
 
 namespace vsn {
 
@@ -102,6 +103,18 @@ std::string CalibrationToYaml(const CalibrationResult& r) {
        << "{";
     fs << "pairwise_rms" << ToMat(r.pairwise_rms);
     fs << "common_frames" << ToMatI(r.common_frames);
+    // Pairs the partner limit skipped (by design, not failures): (a, b), a < b.
+    std::vector<std::pair<int, int>> skipped;
+    const std::string skip = kSkippedPairWhy;
+    if (static_cast<int>(r.pair_why.size()) == m * m)
+      for (int a = 0; a < m; ++a)
+        for (int b = a + 1; b < m; ++b)
+          if (r.pair_why[a * m + b].rfind(skip, 0) == 0) skipped.emplace_back(a, b);
+    if (!skipped.empty()) {
+      Eigen::MatrixXi sp(skipped.size(), 2);
+      for (size_t i = 0; i < skipped.size(); ++i) sp.row(i) << skipped[i].first, skipped[i].second;
+      fs << "skipped_pairs" << ToMatI(sp);
+    }
     fs << "}";
   }
   Eigen::MatrixXi out(std::max<size_t>(r.outliers.size(), 1), 2);

@@ -11,7 +11,8 @@
 // sigma_px, num_wand_frames, num_observations, num_partial_observations,
 // wand_length_frames, triangle_errors (+ triangle_names), triangle_rms_px,
 // dijkstra_parent (per camera, -1 for the reference / unreachable),
-// vision_graph { pairwise_rms (MxM px, -1 = INF), common_frames (MxM) },
+// vision_graph { pairwise_rms (MxM px, -1 = INF), common_frames (MxM), skipped_pairs (Nx2:
+//   a, b with a < b, the pairs the partner limit skipped by design; only when any) },
 // outliers (Nx2 int matrix: frame, camera), components (strings).
 #pragma once
 

@@ -29,6 +29,21 @@ int Find(std::vector<int>* parent, int i) {
 
 }  // namespace
 
+int CoverageCell(const Camera& cam, const Eigen::Vector2d& uv, int grid_cols, int grid_rows) {
+  const int gx = std::clamp(static_cast<int>((uv.x() + 0.5) / std::max(1, cam.width) * grid_cols),
+                            0, grid_cols - 1);
+  const int gy = std::clamp(static_cast<int>((uv.y() + 0.5) / std::max(1, cam.height) * grid_rows),
+                            0, grid_rows - 1);
+  return gy * grid_cols + gx;
+}
+
+std::vector<int> WandMarkersInView(const Camera& camera, const std::vector<Eigen::Vector2d>& uv,
+                                   const WandSpec& wand, const WandIdOptions& options) {
+  std::array<int, 3> w;
+  if (!IdentifyWandInView(camera, uv, wand, options, &w)) return {};
+  return std::vector<int>(w.begin(), w.begin() + (wand.markers == 3 ? 3 : 2));
+}
+
 double CameraProgress::Coverage() const {
   if (cells.empty()) return 0.0;
   const auto n = std::count_if(cells.begin(), cells.end(), [](int c) { return c > 0; });
@@ -101,24 +116,14 @@ void CapturePipeline::Consume() {
         if (IdentifyTriangleInView(cameras_[c], uv, opt_.triangle_spec, opt_.wand_id, &t))
           idx.assign(t.begin(), t.end());
       } else {
-        std::array<int, 3> w;
-        if (IdentifyWandInView(cameras_[c], uv, wand_, opt_.wand_id, &w))
-          idx.assign(w.begin(), w.begin() + (wand_.markers == 3 ? 3 : 2));
+        idx = WandMarkersInView(cameras_[c], uv, wand_, opt_.wand_id);
       }
       if (idx.empty()) continue;
       ++p.wand_frames;
       seen.push_back(static_cast<int>(c));
-      const Camera& cam = cameras_[c];
-      for (int i : idx) {
-        if (i < 0 || i >= static_cast<int>(uv.size())) continue;
-        const int gx = std::clamp(
-            static_cast<int>((uv[i].x() + 0.5) / std::max(1, cam.width) * opt_.grid_cols), 0,
-            opt_.grid_cols - 1);
-        const int gy = std::clamp(
-            static_cast<int>((uv[i].y() + 0.5) / std::max(1, cam.height) * opt_.grid_rows), 0,
-            opt_.grid_rows - 1);
-        ++p.cells[gy * opt_.grid_cols + gx];
-      }
+      for (int i : idx)
+        if (i >= 0 && i < static_cast<int>(uv.size()))
+          ++p.cells[CoverageCell(cameras_[c], uv[i], opt_.grid_cols, opt_.grid_rows)];
     }
     if (any) ++stats_.frames;
     if (seen.size() >= 2) ++stats_.wand_frames;

@@ -61,6 +61,15 @@ struct CaptureStats {
   int64_t wand_frames = 0;      // frames where at least two cameras saw the whole wand
 };
 
+// The cell (row-major, grid_cols x grid_rows) of the coverage grid that pixel
+// uv falls in: the grid of capture's progress and of the report.
+int CoverageCell(const Camera& camera, const Eigen::Vector2d& uv, int grid_cols, int grid_rows);
+// The blobs (indices into uv) of the whole wand identified in one camera's
+// blobs of one frame, empty when it is not: what the coverage counts (spurious
+// blobs do not count).
+std::vector<int> WandMarkersInView(const Camera& camera, const std::vector<Eigen::Vector2d>& uv,
+                                   const WandSpec& wand, const WandIdOptions& options);
+
 // Whether the capture is enough to calibrate, and what is missing.
 struct Readiness {
   bool ready = false;              // every camera ready and the vision graph connected

@@ -14,6 +14,7 @@
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
 
+#include "host/lib/capture.h"
 #include "host/lib/io_util.h"
 #include "host/lib/svg.h"
 // The k-means++ selection (host/lib/point_selection.h) is drawn when the
@@ -392,6 +393,20 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
     }
     Eigen::MatrixXd cfd;
     if (!cf.empty() && NodeSquareMatrix(cf, M, &cfd)) c.common_frames = cfd.cast<int>();
+    const cv::FileNode vg = fs["vision_graph"];
+    if (!vg.empty() && vg.isMap() && !vg["skipped_pairs"].empty()) {
+      std::vector<double> v;
+      int rows = 0, cols = 0;
+      if (NodeNumbers(vg["skipped_pairs"], &v, &rows, &cols) && (cols == 2 || v.empty())) {
+        c.pair_skipped = Eigen::MatrixXi::Zero(M, M);
+        for (size_t k = 0; k + 1 < v.size(); k += 2) {
+          const int a = static_cast<int>(v[k]), b = static_cast<int>(v[k + 1]);
+          if (a >= 0 && a < M && b >= 0 && b < M) c.pair_skipped(a, b) = c.pair_skipped(b, a) = 1;
+        }
+      } else {
+        c.notes.push_back("vision_graph.skipped_pairs is not an Nx2 matrix of camera pairs");
+      }
+    }
 
     const cv::FileNode out = FirstOf(fs, {"outliers", "rejected_outliers"}, &which);
     int num_outliers = -1;
@@ -1146,6 +1161,10 @@ void VisionGraphSection(Page* p) {
     // Colour by position between the smallest and the largest edge, but only
     // when they differ by more than 20 % (else all green: no outlier pair).
     const bool spread = maxw > 1.2 * minw;
+    auto skipped = [&](int a, int b) {
+      return cal.pair_skipped.rows() == M && cal.pair_skipped(a, b) != 0;
+    };
+    int num_skipped = 0;
     h += "<h3>Adjacency matrix (pairwise RMS, px)</h3><div class=\"scroll\"><table "
          "class=\"matrix\"><tr><th></th>";
     for (int b = 0; b < M; ++b) h += "<th>" + CamName(b) + "</th>";
@@ -1156,6 +1175,9 @@ void VisionGraphSection(Page* p) {
         const double w = cal.pair_rms(a, b);
         if (a == b) {
           h += "<td class=\"diag\">&#8212;</td>";
+        } else if ((!(w >= 0) || !std::isfinite(w)) && skipped(a, b)) {
+          h += "<td class=\"skip\">skipped</td>";
+          ++num_skipped;
         } else if (!(w >= 0) || !std::isfinite(w)) {
           h += "<td class=\"inf\">INF</td>";
         } else {
@@ -1171,7 +1193,12 @@ void VisionGraphSection(Page* p) {
       h += "</tr>\n";
     }
     h += "</table></div><p class=\"small\">INF: no edge (too few common frames or an insane "
-         "pairwise error). Bold: on the Dijkstra tree.</p>\n";
+         "pairwise error). Bold: on the Dijkstra tree.";
+    if (num_skipped > 0)
+      h += " skipped: not calibrated by design (" + std::to_string(num_skipped / 2) +
+           " pairs; the partner limit calibrates each camera's pairs with most common frames, "
+           "and more only where the graph would split); not a failure.";
+    h += "</p>\n";
   } else {
     p->Note(
         "no pairwise RMS matrix (vision_graph_rms) in calibration.yaml; only the Dijkstra "
@@ -1580,9 +1607,29 @@ void CameraImages(Page* p) {
     h += "</section>\n";
     return;
   }
+  // Every blob is counted; the coverage and the dots are the wand's markers
+  // only (the whole wand identified in a camera's blobs of a frame, as capture
+  // identifies it), on capture's grid, so that capture and report agree.
+  const CaptureOptions capture;
+  const Dataset& ds = p->in.dataset;
+  std::vector<int64_t> num_blobs(M, 0), wand_views(M, 0);
   std::vector<std::vector<Eigen::Vector2d>> obs(M);
-  for (const auto& b : p->in.dataset.blobs)
-    if (b.camera >= 0 && b.camera < M) obs[b.camera].push_back(b.uv);
+  {
+    std::vector<Eigen::Vector2d> uv;
+    for (size_t k = 0; k < ds.blobs.size();) {
+      const int64_t frame = ds.blobs[k].frame;
+      const int cam = ds.blobs[k].camera;
+      uv.clear();
+      for (; k < ds.blobs.size() && ds.blobs[k].frame == frame && ds.blobs[k].camera == cam; ++k)
+        uv.push_back(ds.blobs[k].uv);
+      if (cam < 0 || cam >= M || cam >= static_cast<int>(ds.cameras.size())) continue;
+      num_blobs[cam] += static_cast<int64_t>(uv.size());
+      const std::vector<int> idx = WandMarkersInView(ds.cameras[cam], uv, ds.wand, capture.wand_id);
+      if (!idx.empty()) ++wand_views[cam];
+      for (int i : idx)
+        if (i >= 0 && i < static_cast<int>(uv.size())) obs[cam].push_back(uv[i]);
+    }
+  }
   std::vector<std::vector<const ReportResidual*>> res(M);
   if (p->has_rec)
     for (const auto& r : p->rec.residuals) res[r.camera].push_back(&r);
@@ -1590,9 +1637,12 @@ void CameraImages(Page* p) {
   std::vector<double> mags;
   for (const auto& r : p->rec.residuals) mags.push_back(r.residual.norm());
   const double p95 = Percentile(mags, 0.95);
-  h += "<p>Each camera's image with its wand observations (blue, up to " +
+  h += "<p>Each camera's image with its wand markers (blue, up to " +
        std::to_string(p->opt.max_points_per_camera) +
-       " drawn), a coverage grid (green: cells with observations, shade by count; red: empty), ";
+       " drawn; frames where the camera's blobs hold the whole wand, spurious blobs left out), "
+       "the coverage grid of <code>vsncal capture</code> (" +
+       std::to_string(capture.grid_cols) + "&#215;" + std::to_string(capture.grid_rows) +
+       " cells; green: cells with wand markers, shade by count; red: empty), ";
   double mag = 1;
   if (p->has_rec && p95 > 0) {
     mag = NiceFloor(0.03 * 640 / p95);
@@ -1608,9 +1658,11 @@ void CameraImages(Page* p) {
   std::vector<std::vector<Eigen::Vector2d>> chosen(M);
   std::vector<std::string> chosen_note(M);
 #ifndef VSN_REPORT_HAS_POINT_SELECTION
-  h += " The k-means++ point selection is not drawn (no host/lib/point_selection.h in this build).";
+  if (p->opt.developer)
+    h += " The k-means++ point selection is not drawn (no host/lib/point_selection.h in this "
+         "build).";
 #else
-  if (p->has_rec) {
+  if (p->has_rec && p->opt.developer) {
     std::vector<std::vector<std::pair<int, Eigen::Vector2d>>> views(p->rec.points.size());
     for (const auto& r : p->rec.residuals) views[r.point].push_back({r.camera, r.uv});
     for (int i = 0; i < M; ++i) {
@@ -1677,13 +1729,12 @@ void CameraImages(Page* p) {
     const double W = 320, s = W / w, H = hh * s;
     Svg svg(W, H);
     svg.Rect(0, 0, W, H, Svg::Attr("fill", "#f7f8fa"));
-    const int gx = 16, gy = std::max(1, static_cast<int>(std::lround(16.0 * hh / w)));
+    const int gx = capture.grid_cols, gy = capture.grid_rows;
     std::vector<int> cnt(gx * gy, 0);
-    for (const auto& uv : obs[i]) {
-      const int cx = std::clamp(static_cast<int>((uv.x() + 0.5) / w * gx), 0, gx - 1);
-      const int cy = std::clamp(static_cast<int>((uv.y() + 0.5) / hh * gy), 0, gy - 1);
-      ++cnt[cy * gx + cx];
-    }
+    Camera frame;
+    frame.width = w;
+    frame.height = hh;
+    for (const auto& uv : obs[i]) ++cnt[CoverageCell(frame, uv, gx, gy)];
     const int maxc = *std::max_element(cnt.begin(), cnt.end());
     int covered = 0;
     for (int y = 0; y < gy; ++y) {
@@ -1722,8 +1773,10 @@ void CameraImages(Page* p) {
     std::vector<double> m;
     for (const auto* r : res[i]) m.push_back(r->residual.norm());
     h += "<p class=\"small\">" + std::to_string(w) + "&#215;" + std::to_string(hh) + " px; " +
-         std::to_string(obs[i].size()) + " blobs; coverage " +
-         std::to_string(100 * covered / (gx * gy)) + "% of " + std::to_string(gx * gy) + " cells";
+         std::to_string(num_blobs[i]) + " blobs, " + std::to_string(obs[i].size()) +
+         " of them wand markers in " + std::to_string(wand_views[i]) + " frames; coverage " +
+         std::to_string(static_cast<int>(std::lround(100.0 * covered / (gx * gy)))) + "% of " +
+         std::to_string(gx * gy) + " cells";
     if (!m.empty())
       h += "; residual RMS " + Fmt(Rms(m), 3) + " px (" + std::to_string(m.size()) + ")";
     if (!chosen_note[i].empty()) h += "; " + chosen_note[i];
@@ -2065,6 +2118,7 @@ table.matrix th, table.matrix td { border: 1px solid #dde3ea; padding: 2px 5px; 
   text-align: right; font-variant-numeric: tabular-nums; }
 table.matrix th { background: #eef2f7; }
 td.inf { background: #f3d1d1; color: #a11; font-weight: bold; text-align: center; }
+td.skip { background: #eceef1; color: #667; font-style: italic; text-align: center; }
 td.diag { background: #f0f0f0; color: #aaa; text-align: center; }
 td.tree { font-weight: bold; outline: 2px solid #1f4e9c; outline-offset: -2px; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
@@ -2090,6 +2144,31 @@ code { background: #eef2f7; padding: 0 4px; border-radius: 3px; }
 
 }  // namespace
 
+bool DatasetMatchesCalibration(const ReportCalibration& calib, const Dataset& dataset,
+                               const std::string& dataset_dir, const std::string& calib_path,
+                               std::string* why) {
+  const int m = static_cast<int>(dataset.cameras.size());
+  if (m != calib.num_cameras) {
+    if (why)
+      *why = dataset_dir + ": " + std::to_string(m) + " cameras, " + calib_path + " has " +
+             std::to_string(calib.num_cameras) + ": a dataset of another network";
+    return false;
+  }
+  for (int i = 0; i < m; ++i) {
+    const ReportCamera& c = calib.cameras[i];
+    const Camera& d = dataset.cameras[i];
+    if (c.has_intrinsics && (c.camera.width != d.width || c.camera.height != d.height)) {
+      if (why)
+        *why = dataset_dir + ": " + CamName(i) + " is " + std::to_string(d.width) + "x" +
+               std::to_string(d.height) + ", " + calib_path + " says " +
+               std::to_string(c.camera.width) + "x" + std::to_string(c.camera.height) +
+               ": a dataset of another network";
+      return false;
+    }
+  }
+  return true;
+}
+
 std::string RenderReportHtml(const ReportInputs& in, const ReportOptions& opt) {
   Page p(in, opt);
   PrepareTruth(&p);
@@ -2111,8 +2190,9 @@ std::string RenderReportHtml(const ReportInputs& in, const ReportOptions& opt) {
        " by vsncal report</p></header>\n"
        "<nav><a href=\"#summary\">summary</a><a href=\"#graph\">vision graph</a>"
        "<a href=\"#layout\">layout</a><a href=\"#cameras\">cameras</a><a href=\"#images\">images"
-       "</a><a href=\"#histograms\">histograms</a><a href=\"#outliers\">outliers</a>"
-       "<a href=\"#sweep\">noise sweep</a></nav>\n<main>\n";
+       "</a><a href=\"#histograms\">histograms</a><a href=\"#outliers\">outliers</a>" +
+       std::string(opt.developer ? "<a href=\"#sweep\">noise sweep</a>" : "") +
+       "</nav>\n<main>\n";
   Summary(&p);
   VisionGraphSection(&p);
   LayoutSection(&p);
@@ -2120,7 +2200,7 @@ std::string RenderReportHtml(const ReportInputs& in, const ReportOptions& opt) {
   CameraImages(&p);
   HistogramSection(&p);
   OutlierSection(&p);
-  BenchSection(&p);
+  if (opt.developer) BenchSection(&p);
   h += "</main>\n</body>\n</html>\n";
   return h;
 }
@@ -2155,13 +2235,17 @@ bool WriteReport(const std::string& calibration_yaml, const std::string& dataset
     in.dataset_dir = dataset_dir;
     std::string why;
     if (ReadDataset(dataset_dir, &in.dataset, &why)) {
+      if (!DatasetMatchesCalibration(in.calibration, in.dataset, dataset_dir, calibration_yaml,
+                                     error))
+        return false;
       in.has_dataset = true;
       ReadTruthForReport(dataset_dir + "/truth", in.calibration.num_cameras, &in.truth, &in.notes);
     } else {
       in.notes.push_back("dataset not used: " + why);
     }
   }
-  in.bench_path = options.bench_json.empty() ? FindBenchJson() : options.bench_json;
+  if (options.developer)
+    in.bench_path = options.bench_json.empty() ? FindBenchJson() : options.bench_json;
   if (!in.bench_path.empty()) {
     std::string why;
     if (!ReadWholeFile(in.bench_path, &in.bench_json, &why)) {

@@ -14,7 +14,9 @@
 //                        vision_graph {pairwise_rms, common_frames}  MxM matrices, pairwise
 //                                            RMS px (-1 = INF, no edge) and full-wand frames
 //                                            shared (also top-level vision_graph_rms,
-//                                            common_frames)
+//                                            common_frames); vision_graph.skipped_pairs, Nx2
+//                                            (a, b): pairs the partner limit skipped (shown as
+//                                            skipped, not as INF)
 //                        dijkstra_parent     M values, -1 for the reference (or cam<i>/parent)
 //                        outliers            Nx2 matrix (frame, camera), or a sequence of maps
 //                                            {frame, camera} (also rejected_outliers);
@@ -27,7 +29,10 @@
 //                     calibrated cameras, reprojection residuals and wand-length
 //                     errors; truth/cameras.yaml (simulator): error against the
 //                     truth; truth/scene.yaml: the occluders.
-//   bench JSON        (optional) the noise sweep written by `make bench`.
+//   bench JSON        (optional, with ReportOptions::developer) the noise sweep of
+//                     `make bench`.
+// A dataset of another network (camera count or image sizes differ from the
+// calibration's) is refused (WriteReport fails, nothing written).
 #pragma once
 
 #include <cstdint>
@@ -73,6 +78,7 @@ struct ReportCalibration {
   std::vector<ReportCamera> cameras;
   Eigen::MatrixXd pair_rms;       // MxM px, < 0 = INF; empty when missing
   Eigen::MatrixXi common_frames;  // MxM; empty when missing
+  Eigen::MatrixXi pair_skipped;   // MxM, 1 = skipped by design (the partner limit); empty = none
   bool has_outliers = false;
   std::vector<ReportOutlier> outliers;
   std::vector<std::string> notes;  // keys that were missing or malformed
@@ -112,6 +118,8 @@ struct ReportOptions {
                                      // match the wand's shape within this times its length
   double worst_factor = 1.5;         // flag cameras above this times the median
   std::string title;                 // page title; "" = "vsncal calibration report"
+  bool developer = false;            // also the developer panels: the bench noise sweep and
+                                     // the k-means++ selection rings (`--developer`)
 };
 
 // Residuals of the wand markers triangulated from the calibrated cameras.
@@ -154,14 +162,21 @@ struct ReportInputs {
   std::vector<std::string> notes;
 };
 
+// Whether the dataset is of the calibrated network: the same number of
+// cameras and, for every camera with intrinsics in the calibration, the same
+// image size. False with "DATASET: ..." naming the first difference.
+bool DatasetMatchesCalibration(const ReportCalibration& calib, const Dataset& dataset,
+                               const std::string& dataset_dir, const std::string& calib_path,
+                               std::string* why);
+
 // The HTML page.
 std::string RenderReportHtml(const ReportInputs& inputs, const ReportOptions& options);
 
 // Reads the calibration (and the dataset folder when not empty, and the bench
 // JSON), renders the page and writes it atomically to out_html. Returns false
-// with a one-line error (nothing written) when the calibration cannot be read
-// or the file cannot be written; a dataset that cannot be read only adds a
-// note to the page.
+// with a one-line error (nothing written) when the calibration cannot be read,
+// the dataset is another network's (DatasetMatchesCalibration) or the file
+// cannot be written; a dataset that cannot be read only adds a note to the page.
 bool WriteReport(const std::string& calibration_yaml, const std::string& dataset_dir,
                  const std::string& out_html, std::string* error,
                  const ReportOptions& options = ReportOptions());

@@ -18,7 +18,9 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "host/lib/calibration_io.h"
 #include "host/lib/io_util.h"
+#include "host/lib/pairwise.h"
 #include "host/lib/report.h"
 #include "host/lib/svg.h"
 #include "tools/vsnsim/sim.h"
@@ -243,7 +245,7 @@ void TestMinimalCalibration(void** state) {
   assert_true(Contains(html, "0 of 2 calibrated"));
   assert_true(Contains(html, "dataset not used"));
   assert_true(Contains(html, "no calibrated camera to draw"));
-  assert_true(Contains(html, "no sweep yet") || Contains(html, "Noise sweep"));
+  assert_false(Contains(html, "Noise sweep"));  // developer material: only with --developer
 }
 
 void TestBadInput(void** state) {
@@ -281,6 +283,7 @@ void TestBenchSweep(void** state) {
       &error));
   vsn::ReportOptions opt;
   opt.bench_json = dir + "/noise.json";
+  opt.developer = true;
   assert_true(vsn::WriteReport(dir + "/c.yaml", "", dir + "/r.html", &error, opt));
   std::string html;
   assert_true(vsn::ReadWholeFile(dir + "/r.html", &html, &error));
@@ -293,6 +296,76 @@ void TestBenchSweep(void** state) {
   assert_true(vsn::WriteReport(dir + "/c.yaml", "", dir + "/r.html", &error, opt));
   assert_true(vsn::ReadWholeFile(dir + "/r.html", &html, &error));
   assert_true(Contains(html, "no sweep found"));
+}
+
+// Pairs the partner limit skipped: written by calibration.yaml's writer in
+// vision_graph.skipped_pairs and shown as skipped (grey), not as a red INF;
+// a pair without an edge for another reason stays INF.
+void TestSkippedPairsShownAsSkipped(void** state) {
+  (void)state;
+  const TempDir dir;
+  const int m = 3;
+  vsn::CalibrationResult r;
+  r.num_cameras = m;
+  r.cameras.resize(m);
+  for (auto& c : r.cameras) {
+    c.camera.model = vsn::CameraModelId::kPlumbBob;
+    c.camera.width = 640;
+    c.camera.height = 480;
+    c.camera.params = {500, 500, 320, 240, 0, 0, 0, 0, 0};
+    c.calibrated = true;
+  }
+  r.pairwise_rms = Eigen::MatrixXd::Constant(m, m, -1.0);
+  r.pairwise_rms(0, 1) = r.pairwise_rms(1, 0) = 0.21;
+  r.common_frames = Eigen::MatrixXi::Constant(m, m, 300);
+  r.pair_why.assign(m * m, "");
+  r.pair_why[0 * m + 2] = r.pair_why[2 * m + 0] =
+      std::string(vsn::kSkippedPairWhy) + "not among the 12 pairs with most common frames";
+  r.pair_why[1 * m + 2] = r.pair_why[2 * m + 1] = "pairwise RMS 9 px (limit 5)";
+  std::string error;
+  assert_true(vsn::WriteCalibration(dir + "/c.yaml", r, &error));
+  std::string yaml;
+  assert_true(vsn::ReadWholeFile(dir + "/c.yaml", &yaml, &error));
+  assert_true(Contains(yaml, "skipped_pairs"));
+  vsn::ReportCalibration cal;
+  assert_true(vsn::ReadCalibrationForReport(dir + "/c.yaml", &cal, &error));
+  assert_int_equal(cal.pair_skipped.rows(), m);
+  assert_int_equal(cal.pair_skipped(0, 2), 1);
+  assert_int_equal(cal.pair_skipped(2, 0), 1);
+  assert_int_equal(cal.pair_skipped(1, 2), 0);
+  assert_true(vsn::WriteReport(dir + "/c.yaml", "", dir + "/r.html", &error));
+  std::string html;
+  assert_true(vsn::ReadWholeFile(dir + "/r.html", &html, &error));
+  const std::string skip = "<td class=\"skip\">skipped</td>", inf = "<td class=\"inf\">INF</td>";
+  size_t n_skip = 0, n_inf = 0;
+  for (size_t pos = 0; (pos = html.find(skip, pos)) != std::string::npos; ++pos) ++n_skip;
+  for (size_t pos = 0; (pos = html.find(inf, pos)) != std::string::npos; ++pos) ++n_inf;
+  std::printf("adjacency matrix: %zu skipped cells, %zu INF cells\n", n_skip, n_inf);
+  assert_int_equal(n_skip, 2);  // (0,2) and (2,0)
+  assert_int_equal(n_inf, 2);   // (1,2) and (2,1)
+  assert_true(Contains(html, "not calibrated by design (1 pairs"));
+}
+
+// Developer material only on request: no noise sweep, no k-means++ rings by
+// default, even with a bench JSON in the default place.
+void TestDeveloperPanelsOnRequest(void** state) {
+  (void)state;
+  const TempDir dir;
+  vsn::sim::SimResult sim;
+  assert_true(MakeSample(dir, "ring:cameras=4,frames=150,seed=6,noise=0.3", &sim, -1, true));
+  std::string error, html;
+  const std::string out = dir + "/report.html";
+  assert_true(vsn::WriteReport(dir + "/calibration.yaml", dir + "/dataset", out, &error));
+  assert_true(vsn::ReadWholeFile(out, &html, &error));
+  assert_false(Contains(html, "id=\"sweep\""));
+  assert_false(Contains(html, "k-means++"));
+  assert_true(Contains(html, "of them wand markers in"));
+  vsn::ReportOptions opt;
+  opt.developer = true;
+  assert_true(vsn::WriteReport(dir + "/calibration.yaml", dir + "/dataset", out, &error, opt));
+  assert_true(vsn::ReadWholeFile(out, &html, &error));
+  assert_true(Contains(html, "id=\"sweep\""));
+  assert_true(Contains(html, "k-means++"));
 }
 
 }  // namespace
@@ -328,7 +401,8 @@ int main(int argc, char** argv) {
       cmocka_unit_test(TestXmlEscape),           cmocka_unit_test(TestReconstructionExact),
       cmocka_unit_test(TestReconstructionNoisy), cmocka_unit_test(TestPageWithUncalibratedCamera),
       cmocka_unit_test(TestMinimalCalibration),  cmocka_unit_test(TestBadInput),
-      cmocka_unit_test(TestBenchSweep),
+      cmocka_unit_test(TestBenchSweep),         cmocka_unit_test(TestSkippedPairsShownAsSkipped),
+      cmocka_unit_test(TestDeveloperPanelsOnRequest),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

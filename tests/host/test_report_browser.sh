@@ -150,12 +150,16 @@ else
   not_ok "missing calibration fails, names the file, writes nothing"
 fi
 
-# ---- 4. a real calibration: vsnsim + vsncal calibrate -----------------------------
+# ---- 4. a real calibration: vsnsim + vsncal calibrate (developer panels on) ---------
 check "vsnsim writes a ring dataset" "$VSNSIM" --preset "ring:cameras=5,frames=800,seed=7" \
   --noise 0.5 --out "$T/real" --quiet
 check "vsncal calibrate calibrates it" "$VSNCAL" calibrate "$T/real" -o "$T/real/calibration.yaml"
 check "vsncal report on the real calibration" "$VSNCAL" report "$T/real/calibration.yaml" \
-  "$T/real" -o "$T/real.html" --bench "$T/no_bench.json"
+  "$T/real" -o "$T/real.html" --developer --bench "$T/no_bench.json"
+check "vsncal report without --developer" "$VSNCAL" report "$T/real/calibration.yaml" \
+  "$T/real" -o "$T/plain.html"
+check "plain page: no noise sweep, no k-means++ rings" bash -c \
+  "! grep -qE 'k-means|id=\"sweep\"|no sweep yet' '$T/plain.html' && grep -q 'Adjacency matrix' '$T/plain.html'"
 check "real page is self-contained" self_contained "$T/real.html"
 check "real page: SVG parts are well-formed XML" svg_well_formed "$T/real.html" 10
 check "real page loads in headless chromium" browse "$T/real.html" "$T/real"
