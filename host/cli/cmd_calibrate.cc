@@ -14,6 +14,7 @@
 #define VSN_HAVE_CAPTURE 1
 #endif
 #include "host/lib/dataset.h"
+#include "host/lib/path_util.h"
 
 namespace vsn {
 namespace {
@@ -152,6 +153,15 @@ int RunCalibrate(int argc, char** argv) {
   if (output.empty()) {
     std::fprintf(stderr, "vsncal calibrate: -o calibration.yaml is required\n");
     Usage(stderr);
+    return 1;
+  }
+  std::vector<std::string> inputs = {log_path, wand_path, cameras_dir};
+  if (!dataset_dir.empty())
+    for (const auto& f : DatasetInputPaths(dataset_dir)) inputs.push_back(f);
+  const std::string named = InputNamedBy(output, inputs);
+  if (!named.empty()) {
+    std::fprintf(stderr, "vsncal calibrate: -o %s is an input (%s); nothing written\n",
+                 output.c_str(), named.c_str());
     return 1;
   }
   Dataset ds;

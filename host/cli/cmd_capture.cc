@@ -16,6 +16,7 @@
 #include "host/lib/capture.h"
 #include "host/lib/dataset.h"
 #include "host/lib/io_util.h"
+#include "host/lib/path_util.h"
 
 namespace vsn {
 namespace {
@@ -44,7 +45,12 @@ void PrintHelp(FILE* out) {
       "  --wand FILE          wand.yaml (L_AB, L_BC or markers: 2 and L_AB)\n"
       "  --lcm-url URL        live LCM URL (default: LCM's default, $LCM_DEFAULT_URL)\n"
       "  --log FILE           read an LCM log (lcm-logger format) instead, as fast as possible\n"
-      "  -o DIR               dataset folder to write\n"
+      "  -o DIR               dataset folder to write: new or empty (a wand capture), or\n"
+      "                       a wand dataset without triangle.csv (--triangle)\n"
+      "  --force              reuse a folder that already holds a capture: the files\n"
+      "                       capture writes (blobs.csv, wand.yaml, cameras/cam*.yaml,\n"
+      "                       triangle.csv, triangle.yaml, points.csv) are removed first\n"
+      "                       (--triangle: only triangle.csv and triangle.yaml)\n"
       "  --keep-log FILE      record every message received (default for live input:\n"
       "                       DIR/capture.lcmlog, DIR/triangle.lcmlog in --triangle mode)\n"
       "  --duration S         stop after S seconds (of log time for --log)\n"
@@ -74,7 +80,7 @@ bool ParseDouble(const std::string& s, double* v) {
 int RunCaptureCommand(int argc, char** argv) {
   std::string cameras_dir, wand_path, url, log_path, out_dir, keep_log, triangle_path;
   double duration = 0, fps = 0, window_ms = 250, min_frames = 200, min_pair = 30, min_cov = 0.3;
-  bool quiet = false, have_url = false, board_clock = false;
+  bool quiet = false, have_url = false, board_clock = false, force = false;
   auto usage = [](const std::string& msg) {
     std::fprintf(stderr, "vsncal capture: %s (see --help)\n", msg.c_str());
     return 2;
@@ -127,6 +133,8 @@ int RunCaptureCommand(int argc, char** argv) {
       if (!number(&min_pair, 1)) return usage("--min-pair-frames needs N >= 1");
     } else if (a == "--quiet" || a == "-q") {
       quiet = true;
+    } else if (a == "--force") {
+      force = true;
     } else {
       return usage("unknown option '" + a + "'");
     }
@@ -135,9 +143,35 @@ int RunCaptureCommand(int argc, char** argv) {
   if (cameras_dir.empty()) return usage("--cameras is required");
   if (out_dir.empty()) return usage("-o is required");
   if (have_url && !log_path.empty()) return usage("give --lcm-url or --log, not both");
+  // The triangle needs no wand: the folder's wand.yaml is kept (or none).
   if (wand_path.empty() && triangle && FileExists(out_dir + "/wand.yaml"))
     wand_path = out_dir + "/wand.yaml";
-  if (wand_path.empty()) return usage("--wand is required");
+  if (wand_path.empty() && !triangle) return usage("--wand is required");
+
+  // ---- the output is none of the inputs, and a reused folder is asked for ----
+  auto refuse = [](const std::string& msg) {
+    std::fprintf(stderr, "vsncal capture: %s; nothing written\n", msg.c_str());
+    return 1;
+  };
+  if (!triangle && (SamePath(cameras_dir, out_dir) || SamePath(cameras_dir, out_dir + "/cameras")))
+    return refuse("-o " + out_dir + " is the --cameras folder " + cameras_dir +
+                  " (capture rewrites cameras/ in it): write the capture to another folder");
+  if (!log_path.empty() &&
+      (SamePath(log_path, keep_log) || (!triangle && (SamePath(log_path, out_dir + "/blobs.csv")))))
+    return refuse("the input log " + log_path + " is also an output");
+  static const char* kWandOwned[] = {"blobs.csv",    "wand.yaml",  "triangle.csv",
+                                     "triangle.yaml", "points.csv"};
+  static const char* kTriangleOwned[] = {"triangle.csv", "triangle.yaml"};
+  std::vector<std::string> stale;  // files of an earlier capture that this one would leave
+  if (triangle) {
+    if (FileExists(out_dir + "/triangle.csv")) stale.push_back("triangle.csv");
+  } else {
+    for (const auto& n : ListFolder(out_dir)) stale.push_back(n);
+  }
+  if (!stale.empty() && !force)
+    return refuse(out_dir + (triangle ? " already holds a triangle capture (" : " is not empty (") +
+                  JoinNames(stale) +
+                  "): give --force to replace the capture in it, or another -o");
 
   std::string error;
   std::vector<Camera> cameras;
@@ -145,7 +179,8 @@ int RunCaptureCommand(int argc, char** argv) {
       FileExists(cameras_dir + "/cameras/cam0.yaml") ? cameras_dir + "/cameras" : cameras_dir;
   WandSpec wand;
   CaptureOptions opt;
-  if (!ReadCameraFolder(cam_dir, &cameras, &error) || !ReadWandFile(wand_path, &wand, &error) ||
+  if (!ReadCameraFolder(cam_dir, &cameras, &error) ||
+      (!wand_path.empty() && !ReadWandFile(wand_path, &wand, &error)) ||
       (triangle && !ReadTriangleFile(triangle_path, &opt.triangle_spec, &error))) {
     std::fprintf(stderr, "vsncal capture: %s\n", error.c_str());
     return 1;
@@ -157,9 +192,28 @@ int RunCaptureCommand(int argc, char** argv) {
     std::fprintf(stderr, "vsncal capture: %s\n", error.c_str());
     return 1;
   }
+  const bool created = !FileExists(out_dir);
   if (!MakeDirs(out_dir, &error)) {
     std::fprintf(stderr, "vsncal capture: %s\n", error.c_str());
     return 1;
+  }
+  // An input inside the folder is never removed.
+  auto is_input = [&](const std::string& f) {
+    return SamePath(f, log_path) || SamePath(f, wand_path) || SamePath(f, triangle_path) ||
+           PathInside(f, cam_dir);
+  };
+  auto remove_owned = [&](const std::string& f) {
+    if (!is_input(f)) std::remove(f.c_str());
+  };
+  if (force && !stale.empty()) {
+    if (triangle) {
+      for (const char* n : kTriangleOwned) remove_owned(out_dir + "/" + n);
+    } else {
+      for (const char* n : kWandOwned) remove_owned(out_dir + "/" + n);
+      for (const auto& n : ListFolder(out_dir + "/cameras"))
+        if (n.rfind("cam", 0) == 0 && n.size() > 5 && n.compare(n.size() - 5, 5, ".yaml") == 0)
+          remove_owned(out_dir + "/cameras/" + n);
+    }
   }
 
   opt.triangle = triangle;
@@ -214,6 +268,11 @@ int RunCaptureCommand(int argc, char** argv) {
   const Readiness ready = pipeline.Assess();
   if (!quiet) std::printf("%s", RenderProgress(stats, ready, opt).c_str());
   std::printf("%s\n", SummaryLine(stats).c_str());
+  if (stats.input.messages == 0 && !run.keep_log_path.empty()) {
+    // Nothing received: no empty log (and no folder made only for it).
+    std::remove(run.keep_log_path.c_str());
+    if (created) rmdir(out_dir.c_str());
+  }
   if (stats.input.blob_lists == 0) {
     std::fprintf(stderr,
                  "vsncal capture: no valid vsn.blob_list_t received (%lld messages, %lld bad%s%s); "
@@ -232,7 +291,19 @@ int RunCaptureCommand(int argc, char** argv) {
     existing.triangle_blobs = std::move(ds.triangle_blobs);
     ds = std::move(existing);
   }
-  if (!WriteDataset(out_dir, ds, &error)) {
+  bool written = false;
+  if (triangle && !extend && wand_path.empty()) {
+    // A triangle capture without a wand dataset: cameras/ and the triangle only.
+    written = MakeDirs(out_dir + "/cameras", &error);
+    for (size_t i = 0; written && i < ds.cameras.size(); ++i)
+      written = WriteCameraFile(out_dir + "/cameras/cam" + std::to_string(i) + ".yaml",
+                                ds.cameras[i], &error);
+    written = written && WriteTriangleFile(out_dir + "/triangle.yaml", ds.triangle, &error) &&
+              WriteBlobsCsv(out_dir + "/triangle.csv", ds.triangle_blobs, &error);
+  } else {
+    written = WriteDataset(out_dir, ds, &error);
+  }
+  if (!written) {
     std::fprintf(stderr, "vsncal capture: %s\n", error.c_str());
     return 1;
   }

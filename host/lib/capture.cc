@@ -44,6 +44,22 @@ std::vector<int> WandMarkersInView(const Camera& camera, const std::vector<Eigen
   return std::vector<int>(w.begin(), w.begin() + (wand.markers == 3 ? 3 : 2));
 }
 
+std::string CamerasWithoutFile(const InputStats& input) {
+  std::string s;
+  for (const auto& e : input.without_camera_file)
+    s += (s.empty() ? "cam" : ", cam") + std::to_string(e.first);
+  return s;
+}
+
+namespace {
+std::string MissingCameraFilesHint(const InputStats& input) {
+  const size_t n = input.without_camera_file.size();
+  return CamerasWithoutFile(input) + (n == 1 ? " publishes" : " publish") +
+         " without a camera file: add " + (n == 1 ? "its" : "their") +
+         " cam<i>.yaml to --cameras (their messages are skipped)";
+}
+}  // namespace
+
 double CameraProgress::Coverage() const {
   if (cells.empty()) return 0.0;
   const auto n = std::count_if(cells.begin(), cells.end(), [](int c) { return c > 0; });
@@ -158,6 +174,10 @@ Readiness CapturePipeline::Assess() const {
     }
     r.ready = seeing >= 2;
     r.graph_components = 0;
+    if (!stats_.input.without_camera_file.empty()) {
+      r.ready = false;
+      r.hints.push_back(MissingCameraFilesHint(stats_.input));
+    }
     return r;
   }
   for (int c = 0; c < m; ++c) {
@@ -237,6 +257,10 @@ Readiness CapturePipeline::Assess() const {
   r.ready =
       m > 0 && std::all_of(r.camera_ready.begin(), r.camera_ready.end(), [](bool b) { return b; });
   if (!opt_.triangle) r.ready = r.ready && r.graph_components == 1;
+  if (!stats_.input.without_camera_file.empty()) {
+    r.ready = false;
+    r.hints.insert(r.hints.begin(), MissingCameraFilesHint(stats_.input));
+  }
   return r;
 }
 
@@ -382,7 +406,10 @@ std::string SummaryLine(const CaptureStats& s) {
       static_cast<long long>(s.sync.frames), static_cast<long long>(s.sync.complete_frames),
       static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),
       static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
-      static_cast<long long>(dropped), static_cast<long long>(dup), static_cast<long long>(late));
+      static_cast<long long>(dropped), static_cast<long long>(dup), static_cast<long long>(late)) +
+         (s.input.without_camera_file.empty()
+              ? ""
+              : "; publishing without a camera file: " + CamerasWithoutFile(s.input));
 }
 
 std::string RenderProgress(const CaptureStats& s, const Readiness& r, const CaptureOptions& opt) {
@@ -393,6 +420,8 @@ std::string RenderProgress(const CaptureStats& s, const Readiness& r, const Capt
            what, static_cast<long long>(s.sync.frames), what, static_cast<long long>(s.wand_frames),
            static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
            r.ready ? "READY TO CALIBRATE" : "keep waving");
+  if (!s.input.without_camera_file.empty())
+    o << "  PUBLISHING WITHOUT A CAMERA FILE: " << CamerasWithoutFile(s.input) << "\n";
   if (s.input.Bad() > 0) o << "  last bad message: " << s.input.last_bad << "\n";
   o << Fmt("\n cam   frames  %8s  cover  ready   dropped  dup  late  clock offset   drift\n", what);
   for (int c = 0; c < m; ++c) {

@@ -138,7 +138,10 @@ bool DatasetFromLog(const std::string& log_path, const std::vector<Camera>& came
 // the pair counts, the synchronization and input counters, and the verdict.
 std::string RenderProgress(const CaptureStats& stats, const Readiness& readiness,
                            const CaptureOptions& options);
-// One line for logs and --quiet runs' end: frames, wand frames, drops, bad messages.
+// "cam6, cam7": the cameras that publish without a camera file ("" = none).
+std::string CamerasWithoutFile(const InputStats& input);
+// One line for logs and --quiet runs' end: frames, wand frames, drops, bad
+// messages, the cameras publishing without a camera file.
 std::string SummaryLine(const CaptureStats& stats);
 
 }  // namespace vsn

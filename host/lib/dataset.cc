@@ -320,6 +320,14 @@ bool ReadDataset(const std::string& dir, Dataset* dataset, std::string* error) {
   return true;
 }
 
+std::vector<std::string> DatasetInputPaths(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const char* f :
+       {"cameras", "blobs.csv", "wand.yaml", "triangle.csv", "triangle.yaml", "points.csv"})
+    out.push_back(dir + "/" + f);
+  return out;
+}
+
 bool WriteDataset(const std::string& dir, const Dataset& dataset, std::string* error) {
   if (!MakeDirs(dir + "/cameras", error)) return false;
   for (size_t i = 0; i < dataset.cameras.size(); ++i) {

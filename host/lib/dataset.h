@@ -91,6 +91,11 @@ bool ParseWandYaml(const std::string& text, const std::string& path, WandSpec* w
 bool WriteWandFile(const std::string& path, const WandSpec& wand, std::string* error);
 bool ReadTriangleFile(const std::string& path, TriangleSpec* triangle, std::string* error);
 bool WriteTriangleFile(const std::string& path, const TriangleSpec& triangle, std::string* error);
+// The inputs of a dataset folder that a reader takes: dir/cameras and the
+// files blobs.csv, wand.yaml, triangle.csv, triangle.yaml, points.csv (for
+// "the output is not an input" checks).
+std::vector<std::string> DatasetInputPaths(const std::string& dir);
+
 // Reads cameras/cam0.yaml, cam1.yaml, ... until the first missing index.
 bool ReadCameraFolder(const std::string& dir, std::vector<Camera>* cameras, std::string* error);
 

@@ -344,6 +344,9 @@ void LcmInput::Handle(const char* channel, const void* data, int len, int64_t re
   }
   ++stats_.bad[static_cast<int>(reason)];
   stats_.last_bad = Printable(ch, 40) + ": " + why;
+  const int id = ChannelCameraId(ch, &kind);
+  if (kind == 'B' && reason == BadReason::kCameraId && id >= static_cast<int>(cameras_.size()))
+    ++stats_.without_camera_file[id];
 }
 
 bool LcmInput::Close(std::string* error) {

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -68,6 +69,9 @@ struct InputStats {
   int64_t other_channels = 0;           // messages on channels that are not ours (ignored)
   int64_t bad[6] = {0, 0, 0, 0, 0, 0};  // rejected messages, indexed by BadReason
   std::string last_bad;                 // the last rejection, "CHANNEL: reason"
+  // Cameras that publish blobs (VSN_BLOBS_<id>, id >= the cameras given)
+  // without a camera file: id -> messages (all counted as bad kCameraId too).
+  std::map<int, int64_t> without_camera_file;
 
   int64_t Bad() const;
   int64_t Bad(BadReason r) const { return bad[static_cast<int>(r)]; }
