@@ -14,6 +14,7 @@
 #define VSN_HAVE_CAPTURE 1
 #endif
 #include "host/lib/dataset.h"
+#include "host/lib/interrupt.h"
 #include "host/lib/path_util.h"
 
 namespace vsn {
@@ -164,6 +165,7 @@ int RunCalibrate(int argc, char** argv) {
                  output.c_str(), named.c_str());
     return 1;
   }
+  ExitOnInterrupt("vsncal calibrate");  // nothing is written before the end
   Dataset ds;
   std::string err;
   if (!log_path.empty()) {
@@ -216,6 +218,7 @@ int RunCalibrate(int argc, char** argv) {
   if (!result.usable) {
     std::fprintf(stderr, "vsncal calibrate: no usable calibration: %s\n", result.why.c_str());
   }
+  DefaultInterrupts();  // the file is written whole (atomically) or not at all
   if (!WriteCalibration(output, result, &err)) {
     std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
     return 1;

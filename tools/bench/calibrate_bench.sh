@@ -69,7 +69,7 @@ for s in 0 0.2 0.5 1.0 2.0; do
   se2=0
   sc2=0
   for seed in 2 3 4; do
-    "$BIN/vsnsim" --preset "paper8:frames=3000,noise=$s" --seed "$seed" --out "$T/n" --quiet >/dev/null
+    "$BIN/vsnsim" --preset "paper8:frames=3000,noise=$s" --seed "$seed" --out "$T/n" --force --quiet >/dev/null
     "$BIN/vsncal" calibrate "$T/n" -o "$T/n.yaml" >"$T/n.txt" 2>&1
     "$BIN/vsncal" evaluate "$T/n.yaml" "$T/n/truth" --in-reference --json "$T/n.json" >/dev/null
     rc=$(yaml_num "$T/n.yaml" reprojection_rms_coord)
@@ -106,7 +106,7 @@ if [ "$QUICK" = "1" ]; then sizes="8:5000 16:10000"; else sizes="8:5000 16:10000
 for mf in $sizes; do
   m=${mf%%:*}
   f=${mf##*:}
-  "$BIN/vsnsim" --preset "random:cameras=$m,frames=$f" --seed 3 --out "$T/s" --quiet >/dev/null 2>&1
+  "$BIN/vsnsim" --preset "random:cameras=$m,frames=$f" --seed 3 --out "$T/s" --force --quiet >/dev/null 2>&1
   /usr/bin/time -v "$BIN/vsncal" calibrate "$T/s" -o "$T/s.yaml" >"$T/s.txt" 2>"$T/s.time"
   "$BIN/vsncal" evaluate "$T/s.yaml" "$T/s/truth" --in-reference --json "$T/s.json" >/dev/null 2>&1
   t=$(total_time "$T/s.txt")

@@ -5,9 +5,16 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <string>
+#include <system_error>
+#include <vector>
+
+#include <unistd.h>
 
 #include "host/lib/dataset.h"
+#include "host/lib/interrupt.h"
+#include "host/lib/path_util.h"
 #include "tools/vsnsim/check.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
@@ -26,7 +33,9 @@ const char kUsage[] =
     "  --frames N           number of wand frames\n"
     "  --noise PX           pixel noise sigma\n"
     "outputs:\n"
-    "  --out DIR            dataset folder (interchange format) with truth/\n"
+    "  --out DIR            dataset folder (interchange format) with truth/: new or empty\n"
+    "  --force              reuse a non-empty --out DIR: the dataset's files in it are\n"
+    "                       replaced (cameras/, truth/, blobs.csv, wand.yaml, triangle.*)\n"
     "  --log FILE           lcm-logger log of the edges' messages\n"
     "  --frames-dir DIR     rendered 8-bit PGM frames, DIR/cam<i>/frame_<N>.pgm\n"
     "  --render-first N     first frame to render (default 0)\n"
@@ -62,6 +71,37 @@ bool ParseDouble(const char* s, double* v) {
   return true;
 }
 
+std::string StripSlash(std::string p) {
+  while (p.size() > 1 && p.back() == '/') p.pop_back();
+  return p;
+}
+
+// Puts the staged dataset folder in place: renamed to `dir` when that does
+// not exist (or is empty); otherwise each of its entries replaces the one of
+// that name in `dir` (other files there are left alone).
+bool MoveInto(const std::string& staged, const std::string& dir, std::string* error) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(dir, ec) && std::filesystem::is_empty(dir, ec))
+    std::filesystem::remove(dir, ec);
+  if (!std::filesystem::exists(dir, ec)) {
+    std::filesystem::rename(staged, dir, ec);
+    if (!ec) return true;
+    *error = dir + ": " + ec.message();
+    return false;
+  }
+  for (const auto& name : vsn::ListFolder(staged)) {
+    const std::string to = dir + "/" + name;
+    std::filesystem::remove_all(to, ec);
+    std::filesystem::rename(staged + "/" + name, to, ec);
+    if (ec) {
+      *error = to + ": " + ec.message();
+      return false;
+    }
+  }
+  std::filesystem::remove_all(staged, ec);
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -69,7 +109,7 @@ int main(int argc, char** argv) {
   std::string preset, scene_file, out_dir, log_file, frames_dir, publish_url, write_scene;
   long long seed = -1, frames = -1, render_first = 0, render_count = 100;
   double noise = -1, rate = -1;
-  bool quiet = false;
+  bool quiet = false, force = false;
   long long rigid_body = 0;  // markers of a rigid body (tools/vsnsim/rigid_body.h), 0 = wand
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -84,6 +124,8 @@ int main(int argc, char** argv) {
       return 0;
     } else if (a == "--quiet") {
       quiet = true;
+    } else if (a == "--force") {
+      force = true;
     } else if (a == "--preset" || a == "--scene" || a == "--out" || a == "--log" ||
                a == "--frames-dir" || a == "--publish" || a == "--write-scene") {
       if (!value(&v)) return Usage((a + " needs a value").c_str());
@@ -122,6 +164,19 @@ int main(int argc, char** argv) {
   if (out_dir.empty() && log_file.empty() && frames_dir.empty() && publish_url.empty() &&
       write_scene.empty())
     return Usage("nothing to do: give --out, --log, --frames-dir, --publish or --write-scene");
+
+  if (!out_dir.empty() && rigid_body == 0) {
+    const std::vector<std::string> there = vsn::ListFolder(out_dir);
+    if (!there.empty() && !force) {
+      std::fprintf(stderr,
+                   "vsnsim: --out %s is not empty (%s): give --force to replace the dataset in "
+                   "it, or another folder; nothing written\n",
+                   out_dir.c_str(), vsn::JoinNames(there).c_str());
+      return 1;
+    }
+  }
+  // Until the outputs are put in place, Ctrl-C leaves nothing behind.
+  vsn::ExitOnInterrupt("vsnsim");
 
   Scene scene;
   std::string error;
@@ -170,20 +225,42 @@ int main(int argc, char** argv) {
                   ComputeCoverage(scene, result).Connected(30) ? "connected" : "NOT connected");
     }
   }
-  if (!write_scene.empty() && !WriteScene(write_scene, scene, &error)) {
-    std::fprintf(stderr, "vsnsim: %s\n", error.c_str());
-    return 1;
-  }
-  if (!out_dir.empty()) {
-    if (!vsn::WriteDataset(out_dir, result.dataset, &error) ||
-        !WriteTruth(out_dir + "/truth", result.truth, scene, &error)) {
+  // The dataset and the log are written beside their places and moved in
+  // together, with interrupts held back: whole, or (Ctrl-C) not at all.
+  {
+    vsn::InterruptGuard hold;
+    const std::string tag = ".partial." + std::to_string(getpid());
+    const std::string staged_out = out_dir.empty() ? "" : StripSlash(out_dir) + tag;
+    const std::string staged_log = log_file.empty() ? "" : log_file + tag;
+    auto discard = [&]() {
+      std::error_code ec;
+      if (!staged_out.empty()) std::filesystem::remove_all(staged_out, ec);
+      if (!staged_log.empty()) std::filesystem::remove(staged_log, ec);
+    };
+    bool ok = true;
+    if (!staged_out.empty())
+      ok = vsn::WriteDataset(staged_out, result.dataset, &error) &&
+           WriteTruth(staged_out + "/truth", result.truth, scene, &error);
+    if (ok && !staged_log.empty()) ok = WriteLcmLog(staged_log, scene, result, &error);
+    if (!ok) {
+      discard();
       std::fprintf(stderr, "vsnsim: %s\n", error.c_str());
       return 1;
     }
-  }
-  if (!log_file.empty() && !WriteLcmLog(log_file, scene, result, &error)) {
-    std::fprintf(stderr, "vsnsim: %s\n", error.c_str());
-    return 1;
+    if (hold.Pending()) {
+      discard();
+      std::fprintf(stderr, "vsnsim: interrupted, nothing written\n");
+      return 130;
+    }
+    if ((!staged_out.empty() && !MoveInto(staged_out, out_dir, &error)) ||
+        (!staged_log.empty() && std::rename(staged_log.c_str(), log_file.c_str()) != 0 &&
+         (error = log_file + ": cannot rename into place", true)) ||
+        (!write_scene.empty() && !WriteScene(write_scene, scene, &error))) {
+      discard();
+      std::fprintf(stderr, "vsnsim: %s\n", error.c_str());
+      return 1;
+    }
+    vsn::DefaultInterrupts();  // rendering and live publishing stop on Ctrl-C
   }
   if (!frames_dir.empty()) {
     RenderOptions ro;
