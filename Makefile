@@ -109,6 +109,20 @@ $(PROTO_LIB): $(PROTO_OBJS)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
+# ---- the version: one string for every binary -----------------------------------
+# VSN_VERSION_BASE plus `git describe` (commit, -dirty) when built from git.
+# $(GEN)/c/vsn_version.h is rewritten only when the string changes, so a
+# new commit rebuilds the three main objects and nothing else.
+VSN_VERSION_BASE := 0.1
+VSN_GIT_DESCRIBE := $(shell git describe --tags --always --dirty 2>/dev/null)
+VSN_VERSION ?= $(VSN_VERSION_BASE)$(if $(VSN_GIT_DESCRIBE), ($(VSN_GIT_DESCRIBE)))
+VERSION_H := $(GEN)/c/vsn_version.h
+$(VERSION_H): FORCE | $(GEN_STAMP)
+	@printf '#define VSN_VERSION "%s"\n' '$(VSN_VERSION)' >$@.new; \
+	  if cmp -s $@.new $@; then rm -f $@.new; else mv $@.new $@; fi
+FORCE:
+.PHONY: FORCE
+
 # ---- generic rules -----------------------------------------------------------
 # Objects: $(OBJ)/<path>.o from <path>.c or <path>.cc. Each object waits for
 # the generated headers (order-only) and tracks its own header dependencies.
@@ -195,9 +209,10 @@ lint: | $(GEN_STAMP)
 
 PREFIX ?= /usr/local
 DESTDIR ?=
+# The binaries are installed stripped (the build keeps -g for debugging).
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin
-	install -m 0755 $(BINARIES) $(DESTDIR)$(PREFIX)/bin/
+	install -s --strip-program=$(CROSS)strip -m 0755 $(BINARIES) $(DESTDIR)$(PREFIX)/bin/
 	$(INSTALL_EXTRA)
 
 -include $(shell find $(OBJ) -name '*.d' 2>/dev/null)

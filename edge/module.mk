@@ -30,3 +30,6 @@ INSTALL_EXTRA += $(EDGE_UNIT_INSTALL)
 .PHONY: install-edge-unit
 install-edge-unit:
 	$(EDGE_UNIT_INSTALL)
+
+# The version string (Makefile: VERSION_H).
+$(OBJ)/edge/main.c.o: $(VERSION_H)

@@ -20,3 +20,6 @@ $(VSNCAL): $(call objs_of,$(CLI_SRCS)) $(HOST_LIB) $(PROTO_LIB)
 	$(CXX) $(LDFLAGS) $^ $(HOST_LIBS) -o $@
 BINARIES += $(VSNCAL)
 endif
+
+# The version string (Makefile: VERSION_H).
+$(OBJ)/host/cli/main.cc.o: $(VERSION_H)

@@ -21,3 +21,6 @@ $(TEST_HOST): $(OBJ)/tests/host/%: $(OBJ)/tests/host/%.cc.o $(SIM_LIB) $(HOST_LI
 TESTS += $(TEST_PROTO) $(TEST_EDGE) $(TEST_HOST)
 TEST_SCRIPTS += $(sort $(wildcard tests/*/test_*.sh))
 -include $(wildcard tests/*/*.mk)
+
+# test_publish compares the edge's status version with VSN_VERSION.
+$(OBJ)/tests/edge/test_publish.c.o: $(VERSION_H)

@@ -23,3 +23,6 @@ bench:
 	@mkdir -p $(BUILD)/bench
 	@printf "%s\n" $(BENCHES) > $(BUILD)/release/bench.list
 	@bash tools/run_bench.sh $(BUILD)
+
+# The version string (Makefile: VERSION_H).
+$(OBJ)/tools/vsnsim/main.cc.o: $(VERSION_H)

@@ -113,8 +113,10 @@ if [ -s "$tmp/rss.txt" ]; then
     { t = $1 - t0; printf "# rss t=%6.1f s  %8d kB  cpu %6.2f s\n", t, $2, $3; last = $2; tl = t; cl = $3
       if (NR == 1 || $2 < min) min = $2; if ($2 > max) max = $2; n++ }
     END { printf "# rss min %d kB, max %d kB over %d samples; capture CPU %.0f %% of one core\n",
-                 min, max, n, tl > 0 ? 100 * (cl - c0) / tl : 0 }' "$tmp/rss.txt" | tee "$tmp/rss.sum" |
+                 min, max, n, (tl > 0 ? 100 * (cl - c0) / tl : 0) }' "$tmp/rss.txt" | tee "$tmp/rss.sum" |
     if [ "$FRAMES" -le 2000 ]; then tail -n 1; else cat; fi
+  grep -q "capture CPU .* of one core" "$tmp/rss.sum" && ok "soak summary printed" ||
+    notok "soak summary printed (awk)"
   max=$(awk '{ if ($2 > m) m = $2 } END { print m + 0 }' "$tmp/rss.txt")
   # Bounded: the process plus at most ~64 bytes per kept blob (the dataset it
   # holds until it writes blobs.csv), whatever the run length.
