@@ -172,9 +172,12 @@ static int next_raw(filesrc_t *s, char *err, int errlen) {
     if (r == 0) break;
     got += (size_t)r;
   }
-  if (got == 0) return 0;
-  if (got < need)
-    return fail(err, errlen, -EINVAL, "%s: %s", s->path, "stream ends inside a frame");
+  (void)err;
+  (void)errlen;
+  if (got < need) {
+    s->trailing = got; /* the end, inside a frame: the frames before are kept */
+    return 0;
+  }
   return 1;
 }
 

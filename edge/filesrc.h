@@ -27,13 +27,17 @@ typedef struct filesrc {
   double fps;      /* pacing, frames/s; 0 = as fast as possible */
   int64_t t0_us;   /* monotonic time of the first frame, for pacing */
   char path[1280]; /* the file of the last frame, for messages */
+  size_t trailing; /* raw: bytes after the last whole frame at the end (0 = the stream
+                      size is a multiple of width * height) */
 } filesrc_t;
 
 /* Return 0, or -errno with a one-line reason in err. */
 int filesrc_open_images(filesrc_t *s, const char *dir, double fps, char *err, int errlen);
 int filesrc_open_raw(filesrc_t *s, const char *path, int width, int height, double fps, char *err,
                      int errlen);
-/* 1: a frame in *f; 0: end of the source; < 0: error (reason in err). */
+/* 1: a frame in *f; 0: end of the source; < 0: error (reason in err). A raw
+ * stream that ends inside a frame ends there (the whole frames before count),
+ * with the partial frame's bytes in s->trailing. */
 int filesrc_next(filesrc_t *s, source_frame_t *f, char *err, int errlen);
 void filesrc_close(filesrc_t *s);
 

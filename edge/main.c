@@ -463,6 +463,11 @@ int main(int argc, char **argv) {
   }
   if (o.save_dir) {
     struct stat sd;
+    if (stat(o.save_dir, &sd) != 0 && mkdir(o.save_dir, 0777) != 0) {
+      fprintf(stderr, "vsn-edge: %s: cannot create: %s\n", o.save_dir, strerror(errno));
+      exit_code = 1;
+      goto done;
+    }
     if (stat(o.save_dir, &sd) != 0 || !S_ISDIR(sd.st_mode)) {
       fprintf(stderr, "vsn-edge: %s: not a directory\n", o.save_dir);
       exit_code = 1;
@@ -558,6 +563,18 @@ int main(int argc, char **argv) {
     if (now - st.last_status_us >= interval_us) send_status(&pub, &o, &cfg, &st, now);
   }
 
+  if (o.raw && exit_code == 0) {
+    const long long frame_bytes = (long long)o.width * o.height;
+    if (fs.trailing > 0)
+      fprintf(stderr,
+              "vsn-edge: %s: the stream ends inside frame %lld (%zu of %lld bytes): kept the "
+              "%lld whole frames; its size is not a multiple of %dx%d\n",
+              o.raw, (long long)fs.index, fs.trailing, frame_bytes, (long long)fs.index, o.width,
+              o.height);
+    else if (!o.quiet)
+      fprintf(stderr, "vsn-edge: %s: %lld frames; the stream size is a multiple of %dx%d\n", o.raw,
+              (long long)fs.index, o.width, o.height);
+  }
   st.state = VSN_EDGE_STATUS_T_STATE_STOPPED;
   send_status(&pub, &o, &cfg, &st, source_now_mono_us());
   if (!o.quiet)

@@ -188,8 +188,9 @@ static void test_raw_stream(void **state) {
   assert_int_equal(f.img.buf[5], 5);
   assert_int_equal(filesrc_next(&s, &f, err, sizeof(err)), 1);
   assert_int_equal(f.img.buf[0], 6);
-  assert_int_equal(filesrc_next(&s, &f, err, sizeof(err)), -EINVAL); /* 3 bytes left */
-  assert_non_null(strstr(err, "stream ends inside a frame"));
+  /* 3 bytes left: the end (the two whole frames were delivered), and said. */
+  assert_int_equal(filesrc_next(&s, &f, err, sizeof(err)), 0);
+  assert_int_equal((int)s.trailing, 3);
   filesrc_close(&s);
   assert_int_equal(filesrc_open_raw(&s, "/nonexistent.y8", 3, 2, 0, err, sizeof(err)), -ENOENT);
 }
