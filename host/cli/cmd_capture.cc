@@ -159,8 +159,8 @@ int RunCaptureCommand(int argc, char** argv) {
   if (!log_path.empty() &&
       (SamePath(log_path, keep_log) || (!triangle && (SamePath(log_path, out_dir + "/blobs.csv")))))
     return refuse("the input log " + log_path + " is also an output");
-  static const char* kWandOwned[] = {"blobs.csv",    "wand.yaml",  "triangle.csv",
-                                     "triangle.yaml", "points.csv"};
+  static const char* kWandOwned[] = {"blobs.csv", "wand.yaml", "triangle.csv", "triangle.yaml",
+                                     "points.csv"};
   static const char* kTriangleOwned[] = {"triangle.csv", "triangle.yaml"};
   std::vector<std::string> stale;  // files of an earlier capture that this one would leave
   if (triangle) {
@@ -170,8 +170,7 @@ int RunCaptureCommand(int argc, char** argv) {
   }
   if (!stale.empty() && !force)
     return refuse(out_dir + (triangle ? " already holds a triangle capture (" : " is not empty (") +
-                  JoinNames(stale) +
-                  "): give --force to replace the capture in it, or another -o");
+                  JoinNames(stale) + "): give --force to replace the capture in it, or another -o");
 
   std::string error;
   std::vector<Camera> cameras;

@@ -400,13 +400,13 @@ std::string SummaryLine(const CaptureStats& s) {
     dup += c.duplicates;
     late += c.late;
   }
-  return Fmt(
-      "frames %lld (complete %lld), wand frames %lld, blobs %lld; messages %lld, bad %lld, "
-      "dropped %lld, duplicates %lld, late %lld",
-      static_cast<long long>(s.sync.frames), static_cast<long long>(s.sync.complete_frames),
-      static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),
-      static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
-      static_cast<long long>(dropped), static_cast<long long>(dup), static_cast<long long>(late)) +
+  return Fmt("frames %lld (complete %lld), wand frames %lld, blobs %lld; messages %lld, bad %lld, "
+             "dropped %lld, duplicates %lld, late %lld",
+             static_cast<long long>(s.sync.frames), static_cast<long long>(s.sync.complete_frames),
+             static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),
+             static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
+             static_cast<long long>(dropped), static_cast<long long>(dup),
+             static_cast<long long>(late)) +
          (s.input.without_camera_file.empty()
               ? ""
               : "; publishing without a camera file: " + CamerasWithoutFile(s.input));

@@ -424,7 +424,8 @@ std::string Implausible(const IntrinsicsSummary& s, const IntrinsicsOptions& opt
     for (int i = 0; i < 2; ++i) {
       const double rel = s.param_stddev[i] / std::abs(p[i]);
       if (!(rel <= options.max_focal_rel_stddev)) {
-        std::snprintf(buf, sizeof buf, "%s %.5g has a standard deviation of %.1f %% (limit %.0f %%)",
+        std::snprintf(buf, sizeof buf,
+                      "%s %.5g has a standard deviation of %.1f %% (limit %.0f %%)",
                       i == 0 ? "fx" : "fy", p[i], 100 * rel, 100 * options.max_focal_rel_stddev);
         why.push_back(buf);
       }
@@ -449,8 +450,7 @@ double CornerNoisePx(const BoardSpec& board, const std::vector<BoardView>& views
   // cubic, so perspective and lens curvature barely enter; the third (1, -3,
   // 3, -1) on boards with 4 corners a side.
   const int order = std::min(4, std::max(board.cols, board.rows) - 1);
-  static const double kCoef[5][5] = {
-      {1}, {1, -1}, {1, -2, 1}, {1, -3, 3, -1}, {1, -4, 6, -4, 1}};
+  static const double kCoef[5][5] = {{1}, {1, -1}, {1, -2, 1}, {1, -3, 3, -1}, {1, -4, 6, -4, 1}};
   double weight = 0;
   for (int k = 0; k <= order; ++k) weight += kCoef[order][k] * kCoef[order][k];
   std::vector<double> d2;

@@ -2191,8 +2191,7 @@ std::string RenderReportHtml(const ReportInputs& in, const ReportOptions& opt) {
        "<nav><a href=\"#summary\">summary</a><a href=\"#graph\">vision graph</a>"
        "<a href=\"#layout\">layout</a><a href=\"#cameras\">cameras</a><a href=\"#images\">images"
        "</a><a href=\"#histograms\">histograms</a><a href=\"#outliers\">outliers</a>" +
-       std::string(opt.developer ? "<a href=\"#sweep\">noise sweep</a>" : "") +
-       "</nav>\n<main>\n";
+       std::string(opt.developer ? "<a href=\"#sweep\">noise sweep</a>" : "") + "</nav>\n<main>\n";
   Summary(&p);
   VisionGraphSection(&p);
   LayoutSection(&p);

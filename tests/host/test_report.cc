@@ -398,10 +398,14 @@ int main(int argc, char** argv) {
     return 0;
   }
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(TestXmlEscape),           cmocka_unit_test(TestReconstructionExact),
-      cmocka_unit_test(TestReconstructionNoisy), cmocka_unit_test(TestPageWithUncalibratedCamera),
-      cmocka_unit_test(TestMinimalCalibration),  cmocka_unit_test(TestBadInput),
-      cmocka_unit_test(TestBenchSweep),         cmocka_unit_test(TestSkippedPairsShownAsSkipped),
+      cmocka_unit_test(TestXmlEscape),
+      cmocka_unit_test(TestReconstructionExact),
+      cmocka_unit_test(TestReconstructionNoisy),
+      cmocka_unit_test(TestPageWithUncalibratedCamera),
+      cmocka_unit_test(TestMinimalCalibration),
+      cmocka_unit_test(TestBadInput),
+      cmocka_unit_test(TestBenchSweep),
+      cmocka_unit_test(TestSkippedPairsShownAsSkipped),
       cmocka_unit_test(TestDeveloperPanelsOnRequest),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
