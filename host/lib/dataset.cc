@@ -258,6 +258,18 @@ bool ReadTriangleFile(const std::string& path, TriangleSpec* triangle, std::stri
         t.names.push_back(static_cast<std::string>(n));
       }
     }
+    // Marker centres above the floor: `radius` (a ball lying on it) or `height`.
+    const cv::FileNode radius = fs["radius"], height = fs["height"];
+    if (!radius.empty() && !height.empty()) return fail("give radius or height, not both");
+    const cv::FileNode& h = radius.empty() ? height : radius;
+    if (!h.empty()) {
+      if (!h.isReal() && !h.isInt())
+        return fail(std::string(radius.empty() ? "height" : "radius") + " must be a number (m)");
+      t.height = static_cast<double>(h);
+      if (!std::isfinite(t.height) || t.height < 0 || t.height > 1)
+        return fail(std::string(radius.empty() ? "height" : "radius") +
+                    " must be 0..1 m (the marker centres above the floor)");
+    }
     *triangle = t;
     return true;
   } catch (const std::exception& e) {
@@ -272,6 +284,7 @@ bool WriteTriangleFile(const std::string& path, const TriangleSpec& triangle, st
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 3; ++c) m.at<double>(r, c) = triangle.markers(r, c);
   fs << "markers" << m;
+  if (triangle.height != 0) fs << "height" << triangle.height;
   fs << "names"
      << "[";
   for (const auto& n : triangle.names) fs << n;

@@ -4,7 +4,8 @@
 //   blobs.csv             frame,camera,u,v[,extra columns ignored]
 //   wand.yaml             L_AB, L_BC (3 markers, B between) or markers: 2 and L_AB
 //   triangle.csv          optional, same columns as blobs.csv, static floor triangle
-//   triangle.yaml         optional, markers: 4x3 world coordinates (m), names: [E, F, G, D]
+//   triangle.yaml         optional, markers: 4x3 world coordinates (m), names: [E, F, G, D],
+//                         radius or height: marker centres above the floor (m, default 0)
 //   points.csv            optional, point,camera,u,v: unpaired ("background") points, each
 //                         an unknown 3-D point seen by the cameras sharing its id
 //   truth/                simulator only; never read by the solver
@@ -46,9 +47,17 @@ struct WandSpec {
 
 struct TriangleSpec {
   // World coordinates (metres) of the markers, rows in the order of `names`
-  // (E, F, G collinear; D off that line).
+  // (E, F, G collinear; D off that line), as triangle.yaml gives them.
   Eigen::Matrix<double, 4, 3> markers = Eigen::Matrix<double, 4, 3>::Zero();
   std::vector<std::string> names = {"E", "F", "G", "D"};
+  // How far the marker centres sit above the floor (metres; triangle.yaml
+  // `radius` or `height`, 0 when neither): the world origin is on the floor,
+  // so the centres are at markers + height along +z (z up).
+  double height = 0.0;
+  // Marker k's centre in the world frame: markers.row(k) + (0, 0, height).
+  Eigen::Vector3d Centre(int k) const {
+    return markers.row(k).transpose() + Eigen::Vector3d(0, 0, height);
+  }
 };
 
 struct Dataset {

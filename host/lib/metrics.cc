@@ -84,7 +84,7 @@ std::vector<double> TriangleErrors(const std::vector<Camera>& cameras,
     }
     Eigen::Vector3d X;
     if (TriangulatePoint(cams, poses, uv, &X, 10)) {
-      errors[k] = (X - triangle.markers.row(k).transpose()).norm();
+      errors[k] = (X - triangle.Centre(k)).norm();
     }
   }
   return errors;

@@ -1410,7 +1410,7 @@ void LayoutSection(Page* p) {
     if (tri && p->in.has_dataset && p->in.dataset.has_triangle) {
       const auto& t = p->in.dataset.triangle;
       for (int k = 0; k < 4; ++k) {
-        const Eigen::Vector2d q = X(v.Of(t.markers.row(k).transpose()));
+        const Eigen::Vector2d q = X(v.Of(t.Centre(k)));
         svg.Circle(q.x(), q.y(), 3.5, Svg::Attr("fill", "#ff7f0e") + Svg::Attr("stroke", "#222"));
         if (k < static_cast<int>(t.names.size()))
           svg.Text(q.x() + 5, q.y() - 4, t.names[k],

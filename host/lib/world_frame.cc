@@ -107,7 +107,7 @@ WorldFrameResult SolveWorldFrame(const std::vector<Camera>& cameras,
     }
     Eigen::Vector3d X;
     if (!TriangulatePoint(cams, poses, uv, &X, 10)) continue;
-    src.push_back(triangle.markers.row(k).transpose());
+    src.push_back(triangle.Centre(k));
     dst.push_back(X);
   }
   r.markers_triangulated = static_cast<int>(src.size());
@@ -126,7 +126,7 @@ WorldFrameResult SolveWorldFrame(const std::vector<Camera>& cameras,
   PoseBlock pose(ref_from_world);
   ceres::Problem problem;
   for (const MarkerObservation* o : used) {
-    const Eigen::Vector3d x = triangle.markers.row(o->marker).transpose();
+    const Eigen::Vector3d x = triangle.Centre(o->marker);
     const Camera& cam = cameras[o->camera];
     ceres::CostFunction* cost = VisitCameraModel(cam.model, [&](auto model) {
       using Model = decltype(model);
@@ -149,7 +149,7 @@ WorldFrameResult SolveWorldFrame(const std::vector<Camera>& cameras,
   r.ref_from_world = pose.ToRigid();
   double sum = 0;
   for (const MarkerObservation* o : used) {
-    const Eigen::Vector3d x = triangle.markers.row(o->marker).transpose();
+    const Eigen::Vector3d x = triangle.Centre(o->marker);
     const auto p = Project(cameras[o->camera], cam_from_ref[o->camera] * r.ref_from_world, x);
     if (!p) continue;
     sum += (*p - o->uv).squaredNorm();
