@@ -14,6 +14,8 @@
 #define VSN_HAVE_CAPTURE 1
 #endif
 #include "host/lib/dataset.h"
+#include "host/lib/interrupt.h"
+#include "host/lib/path_util.h"
 
 namespace vsn {
 namespace {
@@ -173,6 +175,16 @@ int RunCalibrate(int argc, char** argv) {
     Usage(stderr);
     return 1;
   }
+  std::vector<std::string> inputs = {log_path, wand_path, cameras_dir};
+  if (!dataset_dir.empty())
+    for (const auto& f : DatasetInputPaths(dataset_dir)) inputs.push_back(f);
+  const std::string named = InputNamedBy(output, inputs);
+  if (!named.empty()) {
+    std::fprintf(stderr, "vsncal calibrate: -o %s is an input (%s); nothing written\n",
+                 output.c_str(), named.c_str());
+    return 1;
+  }
+  ExitOnInterrupt("vsncal calibrate");  // nothing is written before the end
   Dataset ds;
   std::string err;
   if (!log_path.empty()) {
@@ -229,6 +241,7 @@ int RunCalibrate(int argc, char** argv) {
   if (!result.usable) {
     std::fprintf(stderr, "vsncal calibrate: no usable calibration: %s\n", result.why.c_str());
   }
+  DefaultInterrupts();  // the file is written whole (atomically) or not at all
   if (!WriteCalibration(output, result, &err)) {
     std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
     return 1;

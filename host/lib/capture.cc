@@ -29,6 +29,37 @@ int Find(std::vector<int>* parent, int i) {
 
 }  // namespace
 
+int CoverageCell(const Camera& cam, const Eigen::Vector2d& uv, int grid_cols, int grid_rows) {
+  const int gx = std::clamp(static_cast<int>((uv.x() + 0.5) / std::max(1, cam.width) * grid_cols),
+                            0, grid_cols - 1);
+  const int gy = std::clamp(static_cast<int>((uv.y() + 0.5) / std::max(1, cam.height) * grid_rows),
+                            0, grid_rows - 1);
+  return gy * grid_cols + gx;
+}
+
+std::vector<int> WandMarkersInView(const Camera& camera, const std::vector<Eigen::Vector2d>& uv,
+                                   const WandSpec& wand, const WandIdOptions& options) {
+  std::array<int, 3> w;
+  if (!IdentifyWandInView(camera, uv, wand, options, &w)) return {};
+  return std::vector<int>(w.begin(), w.begin() + (wand.markers == 3 ? 3 : 2));
+}
+
+std::string CamerasWithoutFile(const InputStats& input) {
+  std::string s;
+  for (const auto& e : input.without_camera_file)
+    s += (s.empty() ? "cam" : ", cam") + std::to_string(e.first);
+  return s;
+}
+
+namespace {
+std::string MissingCameraFilesHint(const InputStats& input) {
+  const size_t n = input.without_camera_file.size();
+  return CamerasWithoutFile(input) + (n == 1 ? " publishes" : " publish") +
+         " without a camera file: add " + (n == 1 ? "its" : "their") +
+         " cam<i>.yaml to --cameras (their messages are skipped)";
+}
+}  // namespace
+
 double CameraProgress::Coverage() const {
   if (cells.empty()) return 0.0;
   const auto n = std::count_if(cells.begin(), cells.end(), [](int c) { return c > 0; });
@@ -101,24 +132,14 @@ void CapturePipeline::Consume() {
         if (IdentifyTriangleInView(cameras_[c], uv, opt_.triangle_spec, opt_.wand_id, &t))
           idx.assign(t.begin(), t.end());
       } else {
-        std::array<int, 3> w;
-        if (IdentifyWandInView(cameras_[c], uv, wand_, opt_.wand_id, &w))
-          idx.assign(w.begin(), w.begin() + (wand_.markers == 3 ? 3 : 2));
+        idx = WandMarkersInView(cameras_[c], uv, wand_, opt_.wand_id);
       }
       if (idx.empty()) continue;
       ++p.wand_frames;
       seen.push_back(static_cast<int>(c));
-      const Camera& cam = cameras_[c];
-      for (int i : idx) {
-        if (i < 0 || i >= static_cast<int>(uv.size())) continue;
-        const int gx = std::clamp(
-            static_cast<int>((uv[i].x() + 0.5) / std::max(1, cam.width) * opt_.grid_cols), 0,
-            opt_.grid_cols - 1);
-        const int gy = std::clamp(
-            static_cast<int>((uv[i].y() + 0.5) / std::max(1, cam.height) * opt_.grid_rows), 0,
-            opt_.grid_rows - 1);
-        ++p.cells[gy * opt_.grid_cols + gx];
-      }
+      for (int i : idx)
+        if (i >= 0 && i < static_cast<int>(uv.size()))
+          ++p.cells[CoverageCell(cameras_[c], uv[i], opt_.grid_cols, opt_.grid_rows)];
     }
     if (any) ++stats_.frames;
     if (seen.size() >= 2) ++stats_.wand_frames;
@@ -153,6 +174,10 @@ Readiness CapturePipeline::Assess() const {
     }
     r.ready = seeing >= 2;
     r.graph_components = 0;
+    if (!stats_.input.without_camera_file.empty()) {
+      r.ready = false;
+      r.hints.push_back(MissingCameraFilesHint(stats_.input));
+    }
     return r;
   }
   for (int c = 0; c < m; ++c) {
@@ -232,6 +257,10 @@ Readiness CapturePipeline::Assess() const {
   r.ready =
       m > 0 && std::all_of(r.camera_ready.begin(), r.camera_ready.end(), [](bool b) { return b; });
   if (!opt_.triangle) r.ready = r.ready && r.graph_components == 1;
+  if (!stats_.input.without_camera_file.empty()) {
+    r.ready = false;
+    r.hints.insert(r.hints.begin(), MissingCameraFilesHint(stats_.input));
+  }
   return r;
 }
 
@@ -371,13 +400,16 @@ std::string SummaryLine(const CaptureStats& s) {
     dup += c.duplicates;
     late += c.late;
   }
-  return Fmt(
-      "frames %lld (complete %lld), wand frames %lld, blobs %lld; messages %lld, bad %lld, "
-      "dropped %lld, duplicates %lld, late %lld",
-      static_cast<long long>(s.sync.frames), static_cast<long long>(s.sync.complete_frames),
-      static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),
-      static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
-      static_cast<long long>(dropped), static_cast<long long>(dup), static_cast<long long>(late));
+  return Fmt("frames %lld (complete %lld), wand frames %lld, blobs %lld; messages %lld, bad %lld, "
+             "dropped %lld, duplicates %lld, late %lld",
+             static_cast<long long>(s.sync.frames), static_cast<long long>(s.sync.complete_frames),
+             static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),
+             static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
+             static_cast<long long>(dropped), static_cast<long long>(dup),
+             static_cast<long long>(late)) +
+         (s.input.without_camera_file.empty()
+              ? ""
+              : "; publishing without a camera file: " + CamerasWithoutFile(s.input));
 }
 
 std::string RenderProgress(const CaptureStats& s, const Readiness& r, const CaptureOptions& opt) {
@@ -388,6 +420,8 @@ std::string RenderProgress(const CaptureStats& s, const Readiness& r, const Capt
            what, static_cast<long long>(s.sync.frames), what, static_cast<long long>(s.wand_frames),
            static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
            r.ready ? "READY TO CALIBRATE" : "keep waving");
+  if (!s.input.without_camera_file.empty())
+    o << "  PUBLISHING WITHOUT A CAMERA FILE: " << CamerasWithoutFile(s.input) << "\n";
   if (s.input.Bad() > 0) o << "  last bad message: " << s.input.last_bad << "\n";
   o << Fmt("\n cam   frames  %8s  cover  ready   dropped  dup  late  clock offset   drift\n", what);
   for (int c = 0; c < m; ++c) {
