@@ -322,6 +322,8 @@ static void grow_mask(const uint8_t *seen, int w, int h, int grow, uint8_t *mask
 
 typedef struct stats {
   int64_t frames, dropped, errors, reconnects;
+  int64_t output_errors; /* failed publishes and frame/mask writes (errors is the source's) */
+  int64_t saves_failed;  /* --save-frames files not written */
   int64_t last_status_us, frames_at_last;
   char source[1100], pixfmt[8], message[400];
   int state, width, height;
@@ -338,7 +340,7 @@ static void send_status(publish_t *pub, const options_t *o, const blobs_config_t
   m.fps = s->last_status_us > 0 && dt > 0 ? (float)((s->frames - s->frames_at_last) / dt) : 0.f;
   m.frames = s->frames;
   m.frames_dropped = s->dropped;
-  m.errors = s->errors;
+  m.errors = s->errors + s->output_errors;
   m.reconnects = s->reconnects;
   m.source = s->source;
   m.pixel_format = s->pixfmt;
@@ -527,14 +529,23 @@ int main(int argc, char **argv) {
       m.flags = (f.monotonic ? 0 : VSN_BLOB_LIST_T_FLAG_TIMESTAMP_NOT_MONOTONIC) |
                 (cfg.mask ? VSN_BLOB_LIST_T_FLAG_MASKED : 0);
       m.frames_dropped = (int32_t)pending_dropped;
-      if (publish_blobs(&pub, &f.img, &m, &res, f.index) == 0) pending_dropped = 0;
+      int pr = publish_blobs(&pub, &f.img, &m, &res, f.index);
+      if (pr == 0) {
+        pending_dropped = 0;
+      } else {
+        st.output_errors++;
+        snprintf(st.message, sizeof(st.message), "LCM publish failed (%lld messages so far)",
+                 (long long)pub.publish_errors);
+      }
       if (o.save_dir && f.index % o.every == 0) {
         char path[1400];
         snprintf(path, sizeof(path), "%s/frame_%06lld.pgm", o.save_dir, (long long)f.index);
         int wr = pgm_write_8bit(path, f.img.buf, f.img.width, f.img.height, f.img.stride);
         if (wr != 0) {
-          st.errors++;
+          st.output_errors++;
+          st.saves_failed++;
           snprintf(st.message, sizeof(st.message), "%.300s: %s", path, strerror(-wr));
+          if (st.saves_failed == 1) fprintf(stderr, "vsn-edge: %s\n", st.message);
         }
       }
       if (o.learn_mask && !cfg.mask) {
@@ -561,19 +572,30 @@ int main(int argc, char **argv) {
   send_status(&pub, &o, &cfg, &st, source_now_mono_us());
   if (!o.quiet)
     fprintf(stderr, "vsn-edge: %lld frames, %lld dropped, %lld errors, %lld reconnects\n",
-            (long long)st.frames, (long long)st.dropped, (long long)st.errors,
+            (long long)st.frames, (long long)st.dropped, (long long)(st.errors + st.output_errors),
             (long long)st.reconnects);
+  /* Outputs that are files must be complete: a failed write is an exit 1. */
+  if (st.saves_failed > 0) {
+    fprintf(stderr, "vsn-edge: %lld frames could not be saved to %s\n", (long long)st.saves_failed,
+            o.save_dir);
+    exit_code = 1;
+  }
+  if (pub.publish_errors > 0) {
+    const char *url = o.lcm_url ? o.lcm_url : getenv("LCM_DEFAULT_URL");
+    int to_file = url && strncmp(url, "file://", 7) == 0;
+    fprintf(stderr, "vsn-edge: %lld LCM messages could not be published%s\n",
+            (long long)pub.publish_errors, to_file ? " (the log is incomplete)" : "");
+    if (to_file) exit_code = 1;
+  }
 
 done:
   if (pub_ok) {
-    if (exit_code != 0 && pub.csv) {
-      /* Nothing partial: drop the CSV of a failed run. */
-      fclose(pub.csv);
-      pub.csv = NULL;
-      unlink(pub.csv_tmp);
-    }
-    if (publish_close(&pub) != 0) {
-      fprintf(stderr, "vsn-edge: %s: write failed\n", pub.csv_path);
+    /* Nothing partial: drop the CSV of a failed run. */
+    if (exit_code != 0) publish_discard_csv(&pub);
+    const int had_csv = pub.csv != NULL;
+    int cr = publish_close(&pub);
+    if (cr != 0 && had_csv) {
+      fprintf(stderr, "vsn-edge: %s: write failed: %s\n", o.csv, strerror(-cr));
       exit_code = 1;
     }
   }

@@ -1,6 +1,8 @@
 /* pgm: see pgm.h. */
 #include "edge/pgm.h"
 
+#include "edge/atomic_file.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
@@ -118,17 +120,17 @@ static int write_all(int fd, const uint8_t *p, size_t n) {
 }
 
 int pgm_write_8bit(const char *path, const uint8_t *pix, int width, int height, int stride) {
-  char tmp[4096];
-  if (snprintf(tmp, sizeof(tmp), "%s.tmp", path) >= (int)sizeof(tmp)) return -ENAMETOOLONG;
-  int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return -errno;
+  atomic_file_t out;
+  int rc = atomic_file_open(&out, path, NULL, 0);
+  if (rc != 0) return rc;
   char hdr[64];
   int hl = snprintf(hdr, sizeof(hdr), "P5\n%d %d\n255\n", width, height);
-  int rc = write_all(fd, (const uint8_t *)hdr, (size_t)hl);
+  rc = write_all(out.fd, (const uint8_t *)hdr, (size_t)hl);
   for (int y = 0; rc == 0 && y < height; y++)
-    rc = write_all(fd, pix + (size_t)y * (size_t)stride, (size_t)width);
-  if (close(fd) != 0 && rc == 0) rc = -errno;
-  if (rc == 0 && rename(tmp, path) != 0) rc = -errno;
-  if (rc != 0) unlink(tmp);
-  return rc;
+    rc = write_all(out.fd, pix + (size_t)y * (size_t)stride, (size_t)width);
+  if (rc != 0) {
+    atomic_file_discard(&out);
+    return rc;
+  }
+  return atomic_file_commit(&out);
 }

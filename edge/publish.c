@@ -30,14 +30,21 @@ int publish_init(publish_t *p, int use_lcm, const char *url, int camera_id, char
 }
 
 int publish_open_csv(publish_t *p, const char *path, char *err, int errlen) {
-  if (strlen(path) >= sizeof(p->csv_path))
-    return fail(err, errlen, -ENAMETOOLONG, "%s: too long", path);
-  snprintf(p->csv_path, sizeof(p->csv_path), "%s", path);
-  snprintf(p->csv_tmp, sizeof(p->csv_tmp), "%s.tmp", path);
-  p->csv = fopen(p->csv_tmp, "w");
-  if (!p->csv) return fail(err, errlen, -errno, "%s: cannot create", p->csv_tmp);
+  int rc = atomic_file_open(&p->csv_file, path, err, errlen);
+  if (rc != 0) return rc;
+  p->csv = atomic_file_stream(&p->csv_file);
+  if (!p->csv) {
+    atomic_file_discard(&p->csv_file);
+    return fail(err, errlen, -ENOMEM, "%s: cannot create", path);
+  }
   fputs("frame,camera,u,v,area,intensity\n", p->csv);
   return 0;
+}
+
+void publish_discard_csv(publish_t *p) {
+  if (!p->csv) return;
+  atomic_file_discard(&p->csv_file);
+  p->csv = NULL;
 }
 
 void publish_fill_list(vsn_blob_list_t *msg, vsn_blob_t *out, int camera_id,
@@ -79,8 +86,12 @@ int publish_blobs(publish_t *p, const blobs_frame_t *img, const publish_meta_t *
     publish_fill_list(&msg, blobs, p->camera_id, img, m, r);
     int n = vsn_blob_list_t_encode(p->blob_buf, 0, (int)sizeof(p->blob_buf), &msg);
     if (n < 0) return -EOVERFLOW;
-    if (lcm_publish(p->lcm, p->blobs_channel, p->blob_buf, (unsigned)n) != 0) rc = -EIO;
-    p->sent++;
+    if (lcm_publish(p->lcm, p->blobs_channel, p->blob_buf, (unsigned)n) != 0) {
+      rc = -EIO;
+      p->publish_errors++;
+    } else {
+      p->sent++;
+    }
   }
   if (p->csv) {
     for (int i = 0; i < r->num_blobs; i++) {
@@ -96,17 +107,16 @@ int publish_status(publish_t *p, const vsn_edge_status_t *s) {
   if (!p->lcm) return 0;
   int n = vsn_edge_status_t_encode(p->status_buf, 0, (int)sizeof(p->status_buf), s);
   if (n < 0) return -EOVERFLOW;
-  return lcm_publish(p->lcm, p->status_channel, p->status_buf, (unsigned)n) == 0 ? 0 : -EIO;
+  if (lcm_publish(p->lcm, p->status_channel, p->status_buf, (unsigned)n) == 0) return 0;
+  p->publish_errors++;
+  return -EIO;
 }
 
 int publish_close(publish_t *p) {
   int rc = 0;
   if (p->csv) {
-    if (fflush(p->csv) != 0 || ferror(p->csv)) rc = -EIO;
-    if (fclose(p->csv) != 0 && rc == 0) rc = -EIO;
+    rc = atomic_file_commit(&p->csv_file);
     p->csv = NULL;
-    if (rc == 0 && rename(p->csv_tmp, p->csv_path) != 0) rc = -errno;
-    if (rc != 0) unlink(p->csv_tmp);
   }
   if (p->lcm) lcm_destroy(p->lcm);
   p->lcm = NULL;

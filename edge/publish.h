@@ -2,8 +2,8 @@
  * VSN_BLOBS_<id> and a vsn.edge_status_t on VSN_STATUS_<id>, each encoded
  * into a buffer inside publish_t and sent with lcm_publish() (the generated
  * *_publish() allocates on every call); and the optional CSV file
- * (frame,camera,u,v,area,intensity), written to FILE.tmp and renamed on
- * close so a reader never sees half a file. */
+ * (frame,camera,u,v,area,intensity), written through atomic_file.h and
+ * renamed on close so a reader never sees half a file. */
 #ifndef VSN_EDGE_PUBLISH_H
 #define VSN_EDGE_PUBLISH_H
 
@@ -12,6 +12,7 @@
 
 #include <lcm/lcm.h>
 
+#include "edge/atomic_file.h"
 #include "edge/blobs.h"
 #include "edge/source.h"
 #include "vsn_blob_list_t.h"
@@ -29,10 +30,10 @@ typedef struct publish {
   char status_channel[32]; /* VSN_STATUS_<id> */
   uint8_t blob_buf[PUBLISH_BLOB_BUF];
   uint8_t status_buf[PUBLISH_STATUS_BUF];
-  int64_t sent;        /* blob lists published */
-  FILE *csv;           /* NULL when off; owned */
-  char csv_path[1024]; /* final name */
-  char csv_tmp[1040];  /* name while writing */
+  int64_t sent;           /* blob lists published */
+  int64_t publish_errors; /* lcm_publish() failures (blob lists and statuses) */
+  FILE *csv;              /* NULL when off; the stream of csv_file */
+  atomic_file_t csv_file; /* the CSV's temporary */
 } publish_t;
 
 /* Per-frame values of the message besides the blobs. */
@@ -59,6 +60,8 @@ int publish_status(publish_t *p, const vsn_edge_status_t *s);
 /* Flushes and renames the CSV (0, or -errno when writing failed: the
  * temporary file is then removed), destroys the LCM instance. */
 int publish_close(publish_t *p);
+/* Drops the CSV of a failed run (nothing renamed). */
+void publish_discard_csv(publish_t *p);
 
 /* Fills a vsn_blob_list_t (blobs pointing at out[]) from a result. */
 void publish_fill_list(vsn_blob_list_t *msg, vsn_blob_t *out, int camera_id,

@@ -178,6 +178,9 @@ int RunCalibrate(int argc, char** argv) {
       return 1;
     }
     if (!quiet) std::printf("log %s: %s\n", log_path.c_str(), SummaryLine(stats).c_str());
+    if (quiet && stats.input.log_bad_spans > 0)
+      std::fprintf(stderr, "vsncal calibrate: %s: %s\n", log_path.c_str(),
+                   LogDamageText(stats.input).c_str());
 #else
     std::fprintf(stderr, "vsncal calibrate: --log is not available yet (no capture module)\n");
     return 1;

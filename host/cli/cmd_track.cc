@@ -69,12 +69,6 @@ bool ParseDouble(const std::string& s, double* v) {
   return *end == '\0' && errno == 0 && std::isfinite(*v);
 }
 
-int64_t NowUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 struct LcmDeleter {
   void operator()(lcm_t* l) const { lcm_destroy(l); }
 };
@@ -173,15 +167,14 @@ int RunTrackCommand(int argc, char** argv) {
       return 1;
     }
   }
-  const std::string csv_tmp = csv_path + ".partial";
+  AtomicFile csv_file;  // streamed into its temporary, renamed at the end
   FILE* csv = nullptr;
   if (!csv_path.empty()) {
-    csv = std::fopen(csv_tmp.c_str(), "w");
-    if (!csv) {
-      std::fprintf(stderr, "vsncal track: %s: cannot create: %s\n", csv_path.c_str(),
-                   std::strerror(errno));
+    if (!csv_file.Open(csv_path, &error)) {
+      std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
       return 1;
     }
+    csv = csv_file.file();
     std::fputs(TrackCsvHeader(), csv);
   }
 
@@ -214,7 +207,6 @@ int RunTrackCommand(int argc, char** argv) {
   in_opt.url = live ? url : LogUrl(log_path);
   if (!input.Open(in_opt, cameras, &error)) {
     std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
-    if (csv) std::fclose(csv), unlink(csv_tmp.c_str());
     return 1;
   }
 
@@ -229,7 +221,7 @@ int RunTrackCommand(int argc, char** argv) {
   while (!g_stop.load()) {
     const int r = input.Poll(live ? 50 : 0);
     if (r < 0) break;
-    if (r == 0 && live) stream.Advance(NowUs());
+    if (r == 0 && live) stream.Advance(LiveClockUs());
     if (input.last_recv_us() && !first_recv) first_recv = input.last_recv_us();
     if (duration > 0) {
       const double secs =
@@ -240,29 +232,28 @@ int RunTrackCommand(int argc, char** argv) {
   }
   stream.Flush();
   std::string close_error;
-  input.Close(&close_error);
+  bool ok = input.Close(&close_error);
+  if (!ok) std::fprintf(stderr, "vsncal track: %s\n", close_error.c_str());
 
-  bool ok = true;
-  if (csv) {
-    ok = std::fflush(csv) == 0 && !std::ferror(csv);
-    ok = std::fclose(csv) == 0 && ok;
-    if (!ok || std::rename(csv_tmp.c_str(), csv_path.c_str()) != 0) {
-      std::fprintf(stderr, "vsncal track: %s: write failed\n", csv_path.c_str());
-      unlink(csv_tmp.c_str());
-      ok = false;
-    }
+  if (csv && (!ok || !csv_file.Commit(&error))) {
+    if (ok) std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
+    csv_file.Discard();
+    ok = false;
   }
   const TrackerStats& ts = stream.tracker().stats();
   const InputStats& is = input.stats();
   if (!quiet)
     std::printf(
         "track: %lld frames, %lld markers (%.2f per frame), %lld tracks confirmed, %lld lost, "
-        "%lld blob lists, %lld bad messages%s%s\n",
+        "%lld blob lists, %lld bad messages%s%s%s%s\n",
         static_cast<long long>(frames), static_cast<long long>(markers),
         frames ? static_cast<double>(markers) / frames : 0.0,
         static_cast<long long>(ts.tracks_confirmed), static_cast<long long>(ts.tracks_lost),
         static_cast<long long>(is.blob_lists), static_cast<long long>(is.Bad()),
-        is.Bad() ? " (last: " : "", is.Bad() ? (is.last_bad + ")").c_str() : "");
+        is.Bad() ? " (last: " : "", is.Bad() ? (is.last_bad + ")").c_str() : "",
+        is.log_bad_spans ? "; " : "", LogDamageText(is).c_str());
+  else if (is.log_bad_spans)
+    std::fprintf(stderr, "vsncal track: %s: %s\n", log_path.c_str(), LogDamageText(is).c_str());
   if (publish_errors) {
     std::fprintf(stderr, "vsncal track: %lld messages could not be published\n",
                  static_cast<long long>(publish_errors));

@@ -1,10 +1,13 @@
 #include "host/lib/calibration_io.h"
 
 #include <cmath>
+#include <climits>
+#include <cstdlib>
 
 #include <opencv2/core.hpp>
 
 #include "host/lib/io_util.h"
+#include "host/lib/yaml_util.h"
 
 namespace vsn {
 
@@ -24,24 +27,42 @@ cv::Mat ToMatI(const Eigen::MatrixXi& m) {
   return out;
 }
 
-bool ReadMat(const cv::FileNode& n, int rows, int cols, Eigen::MatrixXd* out) {
-  if (n.empty()) return false;
+// A matrix of exactly rows x cols (a negative bound: at most -bound) through
+// the bounded reader: a corrupt rows/cols cannot ask for more memory than the
+// file holds values.
+bool ReadMat(const cv::FileNode& n, int rows, int cols, Eigen::MatrixXd* out,
+             std::string* why = nullptr) {
   cv::Mat m;
-  try {
-    n >> m;
-  } catch (const std::exception&) {
+  std::string w;
+  if (!ReadSmallMatrix(n, std::abs(rows), std::abs(cols), &m, &w)) {
+    if (why) *why = w;
     return false;
   }
-  if (m.empty()) return false;
-  if (rows > 0 && m.rows != rows) return false;
-  if (cols > 0 && m.cols != cols) return false;
-  cv::Mat d;
-  m.convertTo(d, CV_64F);
-  out->resize(d.rows, d.cols);
-  for (int r = 0; r < d.rows; ++r)
-    for (int c = 0; c < d.cols; ++c) (*out)(r, c) = d.at<double>(r, c);
-  return out->allFinite();
+  if ((rows > 0 && m.rows != rows) || (cols > 0 && m.cols != cols)) {
+    if (why) *why = "has the wrong size";
+    return false;
+  }
+  out->resize(m.rows, m.cols);
+  for (int r = 0; r < m.rows; ++r)
+    for (int c = 0; c < m.cols; ++c) (*out)(r, c) = m.at<double>(r, c);
+  return true;
 }
+
+// A finite number (int or real); false when missing, not a number or not finite.
+bool ReadFinite(const cv::FileNode& n, double* x) {
+  return ReadNumber(n, x) && std::isfinite(*x);
+}
+
+// An int; false when missing or not an int.
+bool ReadInt(const cv::FileNode& n, int* x) {
+  if (!n.isInt()) return false;
+  *x = static_cast<int>(n);
+  return true;
+}
+
+constexpr int kMaxCameras = 4096;    // cameras in one calibration.yaml
+constexpr int kMaxDistortion = 16;   // distortion coefficients
+constexpr double kMaxExactFrame = 9007199254740992.0;  // 2^53: integers exact in a double
 
 }  // namespace
 
@@ -104,14 +125,16 @@ std::string CalibrationToYaml(const CalibrationResult& r) {
     fs << "common_frames" << ToMatI(r.common_frames);
     fs << "}";
   }
-  Eigen::MatrixXi out(std::max<size_t>(r.outliers.size(), 1), 2);
+  // Frame numbers are 64-bit: the outliers are a double matrix (dt d), whose
+  // values are exact integers up to 2^53 (an int matrix would cut them to 32).
+  Eigen::MatrixXd out(std::max<size_t>(r.outliers.size(), 1), 2);
   out.setConstant(-1);
   for (size_t i = 0; i < r.outliers.size(); ++i) {
-    out(i, 0) = static_cast<int>(r.outliers[i].first);
+    out(i, 0) = static_cast<double>(r.outliers[i].first);
     out(i, 1) = r.outliers[i].second;
   }
   fs << "num_outliers" << static_cast<int>(r.outliers.size());
-  if (!r.outliers.empty()) fs << "outliers" << ToMatI(out);
+  if (!r.outliers.empty()) fs << "outliers" << ToMat(out);
   fs << "components"
      << "[";
   for (const auto& comp : r.components) {
@@ -136,91 +159,148 @@ bool WriteCalibration(const std::string& path, const CalibrationResult& result,
 }
 
 bool ReadCalibration(const std::string& path, CalibrationResult* result, std::string* error) {
+  if (!FileExists(path)) {
+    if (error) *error = path + ": no such file";
+    return false;
+  }
+  std::string text;
+  if (!ReadWholeFile(path, &text, error)) return false;
+  return ParseCalibration(text, path, result, error);
+}
+
+bool ParseCalibration(const std::string& text, const std::string& path, CalibrationResult* result,
+                      std::string* error) {
   auto fail = [&](const std::string& why) {
     if (error) *error = path + ": " + why;
     return false;
   };
-  if (!FileExists(path)) return fail("no such file");
-  std::string text;
-  if (!ReadWholeFile(path, &text, error)) return false;
   if (text.empty()) return fail("empty file");
   CalibrationResult r;
   try {
     cv::FileStorage fs(
         text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) return fail("cannot open as OpenCV FileStorage YAML");
-    if (!fs["num_cameras"].isInt()) return fail("num_cameras: missing or not an integer");
-    r.num_cameras = static_cast<int>(fs["num_cameras"]);
-    if (r.num_cameras < 1 || r.num_cameras > 100000) return fail("num_cameras: out of range");
-    if (!fs["reference_camera"].isInt()) return fail("reference_camera: missing");
-    r.reference_camera = static_cast<int>(fs["reference_camera"]);
+    const cv::FileNode root = fs.root();
+    if (!root.isMap()) return fail("not a map of keys");
+    if (!ReadInt(fs["num_cameras"], &r.num_cameras)) return fail("num_cameras: missing or not an integer");
+    if (r.num_cameras < 1 || r.num_cameras > kMaxCameras)
+      return fail("num_cameras: " + std::to_string(r.num_cameras) + " outside 1.." +
+                  std::to_string(kMaxCameras));
+    // Every cam<i> map belongs to a camera 0..num_cameras-1.
+    for (const auto& key : root.keys()) {
+      if (key.size() < 4 || key.compare(0, 3, "cam") != 0 ||
+          key.find_first_not_of("0123456789", 3) != std::string::npos)
+        continue;
+      if (key.size() > 8 || std::atoi(key.c_str() + 3) >= r.num_cameras)
+        return fail(key + ": more camera maps than num_cameras (" +
+                    std::to_string(r.num_cameras) + ")");
+    }
+    if (!ReadInt(fs["reference_camera"], &r.reference_camera))
+      return fail("reference_camera: missing or not an integer");
+    if (r.reference_camera < 0 || r.reference_camera >= r.num_cameras)
+      return fail("reference_camera: " + std::to_string(r.reference_camera) + " outside 0.." +
+                  std::to_string(r.num_cameras - 1));
     if (!fs["world_frame"].isString()) return fail("world_frame: missing");
     r.world_frame = static_cast<std::string>(fs["world_frame"]);
     if (r.world_frame != "triangle" && r.world_frame != "reference_camera")
       return fail("world_frame: must be triangle or reference_camera");
-    if (!fs["reprojection_rms"].isReal() && !fs["reprojection_rms"].isInt())
-      return fail("reprojection_rms: missing");
-    r.reprojection_rms = static_cast<double>(fs["reprojection_rms"]);
-    r.wand_length_rms = static_cast<double>(fs["wand_length_rms"]);
+    if (!ReadFinite(fs["reprojection_rms"], &r.reprojection_rms) || r.reprojection_rms < 0)
+      return fail("reprojection_rms: missing, negative or not a finite number");
+    r.wand_length_rms = 0;
+    if (!fs["wand_length_rms"].empty() &&
+        (!ReadFinite(fs["wand_length_rms"], &r.wand_length_rms) || r.wand_length_rms < 0))
+      return fail("wand_length_rms: negative or not a finite number");
     r.cameras.resize(r.num_cameras);
     for (int c = 0; c < r.num_cameras; ++c) {
       const std::string key = "cam" + std::to_string(c);
       const cv::FileNode n = fs[key];
       if (!n.isMap()) return fail(key + ": missing");
       CameraCalibration& cc = r.cameras[c];
-      const auto model = CameraModelFromName(static_cast<std::string>(n["distortion_model"]));
+      const cv::FileNode dm = n["distortion_model"];
+      const auto model = CameraModelFromName(dm.isString() ? static_cast<std::string>(dm) : "");
       if (!model) return fail(key + ".distortion_model: fisheye or plumb_bob");
       Eigen::MatrixXd K, d;
-      if (!ReadMat(n["camera_matrix"], 3, 3, &K)) return fail(key + ".camera_matrix: not 3x3");
-      if (!ReadMat(n["distortion_coefficients"], -1, -1, &d))
-        return fail(key + ".distortion_coefficients: missing");
-      Eigen::VectorXd dist = Eigen::Map<Eigen::VectorXd>(d.data(), d.size());
       std::string why;
-      if (!Camera::FromOpenCV(*model, static_cast<int>(n["image_width"]),
-                              static_cast<int>(n["image_height"]), K, dist, &cc.camera, &why))
+      if (!ReadMat(n["camera_matrix"], 3, 3, &K, &why)) return fail(key + ".camera_matrix: " + why);
+      if (!ReadMat(n["distortion_coefficients"], -kMaxDistortion, -kMaxDistortion, &d, &why) ||
+          (d.rows() != 1 && d.cols() != 1))
+        return fail(key + ".distortion_coefficients: " + (why.empty() ? "not a vector" : why));
+      int width = 0, height = 0;
+      if (!ReadInt(n["image_width"], &width) || !ReadInt(n["image_height"], &height))
+        return fail(key + ".image_width, image_height: missing or not integers");
+      Eigen::VectorXd dist = Eigen::Map<Eigen::VectorXd>(d.data(), d.size());
+      if (!Camera::FromOpenCV(*model, width, height, K, dist, &cc.camera, &why))
         return fail(key + ": " + why);
-      cc.observations = static_cast<int>(n["observations"]);
+      if (!n["observations"].empty() &&
+          (!ReadInt(n["observations"], &cc.observations) || cc.observations < 0))
+        return fail(key + ".observations: not a count");
       const cv::FileNode cal = n["calibrated"];
-      cc.calibrated = cal.empty() || static_cast<int>(cal) != 0;
+      int flag = 1;
+      if (!cal.empty() && !ReadInt(cal, &flag)) return fail(key + ".calibrated: not 0 or 1");
+      cc.calibrated = flag != 0;
       if (!cc.calibrated) {
-        cc.reason = static_cast<std::string>(n["reason"]);
+        if (n["reason"].isString()) cc.reason = static_cast<std::string>(n["reason"]);
         continue;
       }
       Eigen::MatrixXd R, t, s;
-      if (!ReadMat(n["R"], 3, 3, &R)) return fail(key + ".R: not a 3x3 matrix");
-      if (!ReadMat(n["t"], 3, 1, &t)) return fail(key + ".t: not a 3x1 matrix");
-      if (std::abs(R.determinant() - 1) > 1e-6) return fail(key + ".R: not a rotation");
-      cc.cam_from_world = Rigid3d(Eigen::Matrix3d(R), Eigen::Vector3d(t));
-      cc.rms_px = static_cast<double>(n["reprojection_rms"]);
-      if (ReadMat(n["position_std"], 3, 1, &s)) cc.position_std = s;
+      if (!ReadMat(n["R"], 3, 3, &R, &why)) return fail(key + ".R: " + why);
+      if (!ReadMat(n["t"], 3, 1, &t, &why)) return fail(key + ".t: " + why);
+      const Eigen::Matrix3d R3 = R;
+      if ((R3.transpose() * R3 - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+          R3.determinant() < 0)
+        return fail(key + ".R: not a rotation (orthonormal, determinant +1)");
+      cc.cam_from_world = Rigid3d(R3, Eigen::Vector3d(t));
+      cc.rms_px = 0;
+      if (!n["reprojection_rms"].empty() &&
+          (!ReadFinite(n["reprojection_rms"], &cc.rms_px) || cc.rms_px < 0))
+        return fail(key + ".reprojection_rms: negative or not a finite number");
+      if (!n["position_std"].empty()) {
+        if (!ReadMat(n["position_std"], 3, 1, &s, &why)) return fail(key + ".position_std: " + why);
+        cc.position_std = s;
+      }
     }
     const cv::FileNode parents = fs["dijkstra_parent"];
     if (parents.isSeq() && static_cast<int>(parents.size()) == r.num_cameras) {
-      for (int c = 0; c < r.num_cameras; ++c)
-        r.cameras[c].dijkstra_parent = static_cast<int>(parents[c]);
+      for (int c = 0; c < r.num_cameras; ++c) {
+        int p = -1;
+        if (!ReadInt(parents[c], &p) || p < -1 || p >= r.num_cameras)
+          return fail("dijkstra_parent: entry " + std::to_string(c) + " is not a camera or -1");
+        r.cameras[c].dijkstra_parent = p;
+      }
     }
     const cv::FileNode vg = fs["vision_graph"];
     if (vg.isMap()) {
       Eigen::MatrixXd rms, common;
       if (ReadMat(vg["pairwise_rms"], r.num_cameras, r.num_cameras, &rms)) r.pairwise_rms = rms;
-      if (ReadMat(vg["common_frames"], r.num_cameras, r.num_cameras, &common))
+      if (ReadMat(vg["common_frames"], r.num_cameras, r.num_cameras, &common) &&
+          common.cwiseAbs().maxCoeff() <= INT_MAX)
         r.common_frames = common.cast<int>();
     }
     Eigen::MatrixXd out;
-    if (ReadMat(fs["outliers"], -1, 2, &out)) {
-      for (int i = 0; i < out.rows(); ++i)
-        r.outliers.emplace_back(static_cast<int64_t>(out(i, 0)), static_cast<int>(out(i, 1)));
+    std::string why;
+    if (!fs["outliers"].empty()) {
+      if (!ReadMat(fs["outliers"], -INT_MAX, 2, &out, &why)) return fail("outliers: " + why);
+      for (int i = 0; i < out.rows(); ++i) {
+        const double f = out(i, 0), cam = out(i, 1);
+        if (f < 0 || f > kMaxExactFrame || f != std::floor(f) || cam < 0 ||
+            cam >= r.num_cameras || cam != std::floor(cam))
+          return fail("outliers: row " + std::to_string(i) + " is not (frame, camera)");
+        r.outliers.emplace_back(static_cast<int64_t>(f), static_cast<int>(cam));
+      }
     }
-    r.reprojection_rms_coord = static_cast<double>(fs["reprojection_rms_coord"]);
-    r.sigma_px = static_cast<double>(fs["sigma_px"]);
-    r.num_wand_frames = static_cast<int>(fs["num_wand_frames"]);
-    r.num_observations = static_cast<int>(fs["num_observations"]);
+    double x = 0;
+    if (ReadFinite(fs["reprojection_rms_coord"], &x)) r.reprojection_rms_coord = x;
+    if (ReadFinite(fs["sigma_px"], &x)) r.sigma_px = x;
+    ReadInt(fs["num_wand_frames"], &r.num_wand_frames);
+    ReadInt(fs["num_observations"], &r.num_observations);
     const cv::FileNode te = fs["triangle_errors"];
     if (te.isSeq())
-      for (const auto& e : te) r.triangle_errors.push_back(static_cast<double>(e));
+      for (const auto& e : te)
+        if (ReadFinite(e, &x)) r.triangle_errors.push_back(x);
     const cv::FileNode tn = fs["triangle_names"];
     if (tn.isSeq())
-      for (const auto& e : tn) r.triangle_names.push_back(static_cast<std::string>(e));
+      for (const auto& e : tn)
+        if (e.isString()) r.triangle_names.push_back(static_cast<std::string>(e));
   } catch (const std::exception& e) {
     return fail(std::string("malformed YAML: ") + e.what());
   }

@@ -12,7 +12,8 @@
 // wand_length_frames, triangle_errors (+ triangle_names), triangle_rms_px,
 // dijkstra_parent (per camera, -1 for the reference / unreachable),
 // vision_graph { pairwise_rms (MxM px, -1 = INF), common_frames (MxM) },
-// outliers (Nx2 int matrix: frame, camera), components (strings).
+// outliers (Nx2 matrix of integers, dt d so frames up to 2^53 are exact:
+// frame, camera), components (strings).
 #pragma once
 
 #include <string>
@@ -27,6 +28,12 @@ bool WriteCalibration(const std::string& path, const CalibrationResult& result, 
 
 // Reads a calibration.yaml back into the fields of a CalibrationResult that
 // the file holds (not the BA state or timings). Errors name the file and key.
+// Every field is validated: num_cameras (1..4096) against the cam<i> maps,
+// reference_camera in range, finite numbers, R orthonormal with determinant
+// +1, every matrix through ReadSmallMatrix (yaml_util.h) with its size bound.
 bool ReadCalibration(const std::string& path, CalibrationResult* result, std::string* error);
+// The same from the file's text (errors name `path`); the fuzzer's entry.
+bool ParseCalibration(const std::string& text, const std::string& path, CalibrationResult* result,
+                      std::string* error);
 
 }  // namespace vsn

@@ -15,12 +15,6 @@ namespace vsn {
 
 namespace {
 
-int64_t WallUs() {
-  struct timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-
 // Union-find over camera indices, for the vision graph's components.
 int Find(std::vector<int>* parent, int i) {
   while ((*parent)[i] != i) i = (*parent)[i] = (*parent)[(*parent)[i]];
@@ -274,7 +268,8 @@ bool RunCapture(const CaptureRun& run, const std::vector<Camera>& cameras,
   io.url = run.url;
   io.keep_log_path = run.keep_log_path;
   if (!input.Open(io, cameras, error)) return false;
-  const int64_t start = WallUs();
+  // The live clock (monotonic): the same clock as live receive times.
+  const int64_t start = LiveClockUs();
   int64_t last_refresh = 0;
   bool lcm_failed = false;
   for (;;) {
@@ -286,7 +281,7 @@ bool RunCapture(const CaptureRun& run, const std::vector<Camera>& cameras,
       break;
     }
     const int r = input.Poll(run.live ? 20 : 0);
-    const int64_t now = WallUs();
+    const int64_t now = LiveClockUs();
     if (r < 0) {
       lcm_failed = run.live;
       break;
@@ -371,13 +366,15 @@ std::string SummaryLine(const CaptureStats& s) {
     dup += c.duplicates;
     late += c.late;
   }
+  const std::string damage = LogDamageText(s.input);
   return Fmt(
       "frames %lld (complete %lld), wand frames %lld, blobs %lld; messages %lld, bad %lld, "
-      "dropped %lld, duplicates %lld, late %lld",
+      "dropped %lld, duplicates %lld, late %lld%s%s",
       static_cast<long long>(s.sync.frames), static_cast<long long>(s.sync.complete_frames),
       static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),
       static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
-      static_cast<long long>(dropped), static_cast<long long>(dup), static_cast<long long>(late));
+      static_cast<long long>(dropped), static_cast<long long>(dup), static_cast<long long>(late),
+      damage.empty() ? "" : "; ", damage.c_str());
 }
 
 std::string RenderProgress(const CaptureStats& s, const Readiness& r, const CaptureOptions& opt) {

@@ -12,48 +12,129 @@
 
 namespace vsn {
 
-bool AtomicWriteFile(const std::string& path, const std::string& contents, std::string* error) {
-  std::string tmpl = path + ".tmp.XXXXXX";
-  int fd = mkstemp(tmpl.data());
-  if (fd < 0) {
-    if (error) *error = path + ": cannot create a temporary file: " + std::strerror(errno);
+namespace {
+
+std::string Reason(const std::string& path, const char* what, int e) {
+  return path + ": " + what + ": " + std::strerror(e);
+}
+
+mode_t FileMode() {
+  // 0666 minus the umask, as open(2) would have made it (mkstemp makes 0600).
+  static const mode_t mode = [] {
+    const mode_t mask = umask(022);
+    umask(mask);
+    return static_cast<mode_t>(0666 & ~mask);
+  }();
+  return mode;
+}
+
+}  // namespace
+
+std::string AtomicTempTemplate(const std::string& path) {
+  const size_t slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+  const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+  return dir + "." + name + ".XXXXXX.partial";
+}
+
+AtomicFile::~AtomicFile() {
+  Discard();
+}
+
+bool AtomicFile::Open(const std::string& path, std::string* error) {
+  Discard();
+  path_ = path;
+  closed_ = false;
+  const size_t slash = path.rfind('/');
+  if (path.empty() || slash + 1 == path.size()) {
+    if (error) *error = path + ": not a file name";
     return false;
   }
-  const char* p = contents.data();
-  size_t left = contents.size();
-  while (left > 0) {
-    ssize_t n = write(fd, p, left);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      const int e = errno;
-      close(fd);
-      unlink(tmpl.c_str());
-      if (error) *error = path + ": write failed: " + std::strerror(e);
-      return false;
-    }
-    p += n;
-    left -= static_cast<size_t>(n);
+  std::string tmpl = AtomicTempTemplate(path);
+  // mkstemps: O_CREAT|O_EXCL|O_RDWR, mode 0600, a fresh name; never follows a
+  // symlink planted at the name.
+  const int fd = mkostemps(tmpl.data(), 8, O_CLOEXEC);
+  if (fd < 0) {
+    if (error) *error = Reason(path, "cannot create a temporary file", errno);
+    return false;
   }
-  if (fsync(fd) != 0 || fchmod(fd, 0644) != 0) {
+  f_ = fdopen(fd, "wb");
+  if (!f_) {
     const int e = errno;
     close(fd);
     unlink(tmpl.c_str());
-    if (error) *error = path + ": write failed: " + std::strerror(e);
+    if (error) *error = Reason(path, "cannot create a temporary file", e);
     return false;
   }
-  if (close(fd) != 0) {
-    const int e = errno;
-    unlink(tmpl.c_str());
-    if (error) *error = path + ": write failed: " + std::strerror(e);
-    return false;
-  }
-  if (rename(tmpl.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    unlink(tmpl.c_str());
-    if (error) *error = path + ": cannot rename into place: " + std::strerror(e);
-    return false;
-  }
+  tmp_ = tmpl;
   return true;
+}
+
+bool AtomicFile::Close(std::string* error) {
+  if (closed_) return true;
+  if (!f_) {
+    if (error) *error = path_ + ": not open";
+    return false;
+  }
+  int e = 0;
+  if (std::fflush(f_) != 0 || std::ferror(f_)) e = errno ? errno : EIO;
+  if (e == 0 && fsync(fileno(f_)) != 0) e = errno;
+  if (e == 0 && fchmod(fileno(f_), FileMode()) != 0) e = errno;
+  if (std::fclose(f_) != 0 && e == 0) e = errno;
+  f_ = nullptr;
+  if (e != 0) {
+    unlink(tmp_.c_str());
+    tmp_.clear();
+    if (error) *error = Reason(path_, "write failed", e);
+    return false;
+  }
+  closed_ = true;
+  return true;
+}
+
+bool AtomicFile::Publish(std::string* error) {
+  if (!closed_) {
+    if (error && error->empty()) *error = path_ + ": not written";
+    return false;
+  }
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+    const int e = errno;
+    unlink(tmp_.c_str());
+    tmp_.clear();
+    closed_ = false;
+    if (error) *error = Reason(path_, "cannot rename into place", e);
+    return false;
+  }
+  tmp_.clear();
+  closed_ = false;
+  return true;
+}
+
+bool AtomicFile::Commit(std::string* error) {
+  return Close(error) && Publish(error);
+}
+
+void AtomicFile::Discard() {
+  if (f_) {
+    std::fclose(f_);
+    f_ = nullptr;
+  }
+  if (!tmp_.empty()) unlink(tmp_.c_str());
+  tmp_.clear();
+  closed_ = false;
+}
+
+bool AtomicWriteFile(const std::string& path, const std::string& contents, std::string* error) {
+  AtomicFile out;
+  if (!out.Open(path, error)) return false;
+  if (!contents.empty() && std::fwrite(contents.data(), 1, contents.size(), out.file()) !=
+                               contents.size()) {
+    const int e = errno ? errno : EIO;
+    out.Discard();
+    if (error) *error = Reason(path, "write failed", e);
+    return false;
+  }
+  return out.Commit(error);
 }
 
 bool ReadWholeFile(const std::string& path, std::string* contents, std::string* error) {

@@ -8,10 +8,13 @@
 #include <cstring>
 
 #include <poll.h>
+#include <time.h>
 #include <unistd.h>
 
-#include <lcm/eventlog.h>
 #include <lcm/lcm.h>
+
+#include "host/lib/event_log.h"
+#include "host/lib/io_util.h"
 
 #include "proto/vsn_check.h"
 #include "vsn/blob_list_t.hpp"
@@ -21,7 +24,38 @@ namespace vsn {
 
 namespace {
 constexpr int kLcmQueueCapacity = 20000;  // messages queued per subscription (LCM's default: 30)
+// A log's receive time this far from its neighbours' and from its board
+// clock's line is bad. Messages of one log are milliseconds apart, and a
+// board's clock minus the receive time varies by the network's jitter.
+constexpr int64_t kLogTimeToleranceUs = 500000;
+// A live message queued longer than this (or "received" in the future) had
+// its wall-clock stamp cut by a clock step: it gets the time of handling.
+constexpr int64_t kMaxQueueDelayUs = 2000000;
+
+int64_t ClockUs(clockid_t id) {
+  struct timespec ts;
+  clock_gettime(id, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
 }  // namespace
+
+int64_t LiveClockUs() {
+  static const int64_t wall0 = ClockUs(CLOCK_REALTIME);
+  static const int64_t mono0 = ClockUs(CLOCK_MONOTONIC);
+  return wall0 + (ClockUs(CLOCK_MONOTONIC) - mono0);
+}
+
+int64_t LiveReceiveTime(int64_t lcm_recv_wall_us, int64_t wall_now_us, int64_t live_now_us) {
+  const int64_t t = live_now_us - (wall_now_us - lcm_recv_wall_us);
+  if (t > live_now_us || live_now_us - t > kMaxQueueDelayUs) return live_now_us;
+  return t;
+}
+
+std::string LogDamageText(const InputStats& s) {
+  if (s.log_bad_spans == 0) return "";
+  return "corrupt log: " + std::to_string(s.log_skipped_bytes) + " bytes skipped at " +
+         std::to_string(s.log_bad_spans) + (s.log_bad_spans == 1 ? " place" : " places");
+}
 
 const char* BadReasonName(BadReason reason) {
   switch (reason) {
@@ -35,6 +69,8 @@ const char* BadReasonName(BadReason reason) {
       return "image size";
     case BadReason::kCoordinates:
       return "coordinates";
+    case BadReason::kReceiveTime:
+      return "receive time";
     case BadReason::kField:
     default:
       return "field";
@@ -200,11 +236,23 @@ std::string LogUrl(const std::string& path) {
 struct LcmInput::Impl {
   lcm_t* lcm = nullptr;
   lcm_subscription_t* sub = nullptr;
-  lcm_eventlog_t* log = nullptr;     // the kept log (writer)
-  lcm_eventlog_t* reader = nullptr;  // a file:// URL's log (reader)
-  std::string log_path;
+  AtomicFile log;  // the kept log
+  bool logging = false;
   bool log_failed = false;
+  int64_t log_events = 0;
   bool is_file = false;
+  // A file:// URL's log, read one event ahead (the next receive time is a
+  // neighbour of the current one's).
+  EventLogReader reader;
+  bool reading = false;
+  bool primed = false;
+  LogEvent cur, next;
+  bool has_next = false;
+  bool has_prev = false;
+  int64_t prev_recv = 0;             // the last accepted receive time
+  std::vector<int64_t> cam_offset;   // per camera: receive time - board clock, last accepted
+  std::vector<uint8_t> cam_has_offset;
+  std::string read_error;
 };
 
 LcmInput::LcmInput() : impl_(new Impl) {}
@@ -217,7 +265,9 @@ LcmInput::~LcmInput() {
 namespace {
 void OnLcmMessage(const lcm_recv_buf_t* rbuf, const char* channel, void* user) {
   auto* handle = static_cast<std::function<void(const char*, const void*, int, int64_t)>*>(user);
-  (*handle)(channel, rbuf->data, static_cast<int>(rbuf->data_size), rbuf->recv_utime);
+  // LCM stamps with the wall clock; the same instant on the live clock.
+  const int64_t t = LiveReceiveTime(rbuf->recv_utime, ClockUs(CLOCK_REALTIME), LiveClockUs());
+  (*handle)(channel, rbuf->data, static_cast<int>(rbuf->data_size), t);
 }
 }  // namespace
 
@@ -227,27 +277,22 @@ bool LcmInput::Open(const LcmInputOptions& options, const std::vector<Camera>& c
   status_.assign(cameras.size(), EdgeStatus{});
   impl_->is_file = options.url.compare(0, 7, "file://") == 0;
   if (!options.keep_log_path.empty()) {
-    impl_->log_path = options.keep_log_path;
-    const std::string partial = impl_->log_path + ".partial";
-    impl_->log = lcm_eventlog_create(partial.c_str(), "w");
-    if (!impl_->log) {
-      *error = partial + ": cannot create the log: " + std::strerror(errno);
-      return false;
-    }
+    if (!impl_->log.Open(options.keep_log_path, error)) return false;
+    impl_->logging = true;
   }
   if (impl_->is_file) {
-    // A log is read here with the eventlog API rather than through LCM's file
-    // provider: LCM 1.3.1's provider stamps every message with the wall clock
-    // at replay, and the synchronization needs the log's receive times. All
-    // that follows (validation, recording, synchronization) is the same path.
+    // A log is read here with our checked reader rather than through LCM's
+    // file provider: LCM 1.3.1's provider stamps every message with the wall
+    // clock at replay (the synchronization needs the log's receive times),
+    // and its reader trusts the log's lengths. All that follows (validation,
+    // recording, synchronization) is the same path.
     std::string path = options.url.substr(7);
     const size_t query = path.find('?');
     if (query != std::string::npos) path.resize(query);
-    impl_->reader = lcm_eventlog_create(path.c_str(), "r");
-    if (!impl_->reader) {
-      *error = path + ": cannot open the log: " + std::strerror(errno);
-      return false;
-    }
+    if (!impl_->reader.Open(path, error)) return false;
+    impl_->reading = true;
+    impl_->cam_offset.assign(cameras.size(), 0);
+    impl_->cam_has_offset.assign(cameras.size(), 0);
     return true;
   }
   impl_->lcm = lcm_create(options.url.empty() ? nullptr : options.url.c_str());
@@ -273,18 +318,23 @@ bool LcmInput::Open(const LcmInputOptions& options, const std::vector<Camera>& c
 }
 
 int LcmInput::Poll(int timeout_ms) {
-  if (impl_->reader) {
+  if (impl_->reading) {
+    Impl& im = *impl_;
     int handled = 0;
-    while (handled < 256) {
-      lcm_eventlog_event_t* ev = lcm_eventlog_read_next_event(impl_->reader);
-      if (!ev) break;  // end of the log (or a truncated last event)
-      if (ev->channellen >= 0 && ev->datalen >= 0 && ev->channel) {
-        const std::string ch(ev->channel, static_cast<size_t>(ev->channellen));
-        Handle(ch.c_str(), ev->data, ev->datalen, ev->timestamp);
-      }
-      lcm_eventlog_free_event(ev);
+    if (!im.primed) {
+      im.has_next = im.reader.Next(&im.next);
+      im.primed = true;
+    }
+    while (handled < 256 && im.has_next) {
+      std::swap(im.cur, im.next);
+      im.has_next = im.reader.Next(&im.next);
+      Handle(im.cur.channel.c_str(), im.cur.data.data(), static_cast<int>(im.cur.data.size()),
+             im.cur.timestamp_us);
       ++handled;
     }
+    stats_.log_bad_spans = im.reader.stats().bad_spans;
+    stats_.log_skipped_bytes = im.reader.stats().skipped_bytes;
+    if (!im.has_next && !im.reader.error().empty()) im.read_error = im.reader.error();
     return handled > 0 ? 1 : -1;
   }
   if (!impl_->lcm) return -1;
@@ -303,19 +353,42 @@ int LcmInput::Poll(int timeout_ms) {
   }
 }
 
+bool LcmInput::LogTimeIsBad(int camera, int64_t recv_us, int64_t board_us) {
+  Impl& im = *impl_;
+  const auto off = [](int64_t a, int64_t b) {
+    return a > b ? static_cast<uint64_t>(a) - static_cast<uint64_t>(b) >
+                       static_cast<uint64_t>(kLogTimeToleranceUs)
+                 : static_cast<uint64_t>(b) - static_cast<uint64_t>(a) >
+                       static_cast<uint64_t>(kLogTimeToleranceUs);
+  };
+  const bool has_next = im.has_next;
+  const int64_t next = im.next.timestamp_us;
+  // Off its neighbours: off each one it has, while they agree with each other.
+  const bool off_neighbours = (im.has_prev || has_next) && (!im.has_prev || off(recv_us, im.prev_recv)) &&
+                              (!has_next || off(recv_us, next)) &&
+                              (!(im.has_prev && has_next) || !off(next, im.prev_recv));
+  // Off its board clock: receive minus board time moved (no board clock: no evidence).
+  bool off_board = true;
+  if (camera >= 0 && camera < static_cast<int>(im.cam_has_offset.size()) &&
+      im.cam_has_offset[camera])
+    off_board = off(recv_us - board_us, im.cam_offset[camera]);
+  if (off_neighbours && off_board) return true;
+  im.has_prev = true;
+  im.prev_recv = recv_us;
+  if (camera >= 0 && camera < static_cast<int>(im.cam_has_offset.size()) && board_us > 0) {
+    im.cam_offset[camera] = recv_us - board_us;
+    im.cam_has_offset[camera] = 1;
+  }
+  return false;
+}
+
 void LcmInput::Handle(const char* channel, const void* data, int len, int64_t recv_us) {
   ++stats_.messages;
-  last_recv_us_ = recv_us;
+  if (!impl_->reading) last_recv_us_ = recv_us;
   const std::string ch(channel ? channel : "");
-  if (impl_->log && !impl_->log_failed) {
-    lcm_eventlog_event_t ev;
-    ev.eventnum = 0;
-    ev.timestamp = recv_us;
-    ev.channellen = static_cast<int32_t>(ch.size());
-    ev.datalen = len;
-    ev.channel = const_cast<char*>(ch.c_str());
-    ev.data = const_cast<void*>(data);
-    if (lcm_eventlog_write_event(impl_->log, &ev) != 0) impl_->log_failed = true;
+  if (impl_->logging && !impl_->log_failed) {
+    if (!WriteLogEvent(impl_->log.file(), impl_->log_events++, recv_us, ch, data, len))
+      impl_->log_failed = true;
   }
   char kind = 0;
   ChannelCameraId(ch, &kind);
@@ -324,6 +397,15 @@ void LcmInput::Handle(const char* channel, const void* data, int len, int64_t re
   if (kind == 'B') {
     CameraFrame frame;
     if (ParseBlobList(ch, data, len, recv_us, cameras_, &frame, &reason, &why)) {
+      if (impl_->reading) {
+        if (LogTimeIsBad(frame.camera, recv_us, frame.t_realtime_us)) {
+          ++stats_.bad[static_cast<int>(BadReason::kReceiveTime)];
+          stats_.last_bad = Printable(ch, 40) + ": receive time " + std::to_string(recv_us) +
+                            " us disagrees with the log's and the board clock's";
+          return;
+        }
+        last_recv_us_ = recv_us;
+      }
       ++stats_.blob_lists;
       if (on_frame) on_frame(frame);
       return;
@@ -333,6 +415,15 @@ void LcmInput::Handle(const char* channel, const void* data, int len, int64_t re
     EdgeStatus st;
     if (ParseEdgeStatus(ch, data, len, recv_us, static_cast<int>(cameras_.size()), &cam, &st,
                         &reason, &why)) {
+      if (impl_->reading) {
+        if (LogTimeIsBad(-1, recv_us, 0)) {
+          ++stats_.bad[static_cast<int>(BadReason::kReceiveTime)];
+          stats_.last_bad = Printable(ch, 40) + ": receive time " + std::to_string(recv_us) +
+                            " us disagrees with the log's";
+          return;
+        }
+        last_recv_us_ = recv_us;
+      }
       ++stats_.statuses;
       status_[cam] = st;
       if (on_status) on_status(cam, st);
@@ -354,20 +445,21 @@ bool LcmInput::Close(std::string* error) {
     impl_->lcm = nullptr;
     impl_->sub = nullptr;
   }
-  if (impl_->reader) {
-    lcm_eventlog_destroy(impl_->reader);
-    impl_->reader = nullptr;
-  }
-  if (impl_->log) {
-    const std::string partial = impl_->log_path + ".partial";
-    const bool flushed = fflush(impl_->log->f) == 0 && fsync(fileno(impl_->log->f)) == 0;
-    lcm_eventlog_destroy(impl_->log);
-    impl_->log = nullptr;
-    if (impl_->log_failed || !flushed) {
-      *error = partial + ": write failed (disk full?); the partial log is kept there";
+  if (impl_->reading) {
+    impl_->reading = false;
+    if (!impl_->read_error.empty()) {
+      *error = impl_->read_error;
       ok = false;
-    } else if (std::rename(partial.c_str(), impl_->log_path.c_str()) != 0) {
-      *error = impl_->log_path + ": cannot rename the log into place: " + std::strerror(errno);
+    }
+  }
+  if (impl_->logging) {
+    impl_->logging = false;
+    if (impl_->log_failed) {
+      const std::string path = impl_->log.path();
+      impl_->log.Discard();
+      *error = path + ": write failed (disk full?); no log kept";
+      ok = false;
+    } else if (!impl_->log.Commit(error)) {
       ok = false;
     }
   }

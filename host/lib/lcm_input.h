@@ -3,9 +3,15 @@
 // network ("udpm://239.255.76.67:7667?ttl=0") and a recorded log
 // ("file:///path/run.lcmlog?speed=0", the URL of LCM's file provider) go
 // through the same code path, so `vsncal capture` and `vsncal calibrate
-// --log` see the same messages. (A file:// URL is read with LCM's eventlog
-// API instead of its file provider, whose 1.3.1 version replaces the log's
-// receive times by the wall clock at replay; the synchronization needs them.)
+// --log` see the same messages. (A file:// URL is read with our own checked
+// event-log reader, event_log.h, instead of LCM's file provider, whose 1.3.1
+// version replaces the log's receive times by the wall clock at replay and
+// trusts the log's lengths.)
+//
+// Receive times: live, the host's monotonic clock (LiveClockUs: immune to
+// steps of the wall clock); in a log, the log's times, where one that
+// disagrees both with its neighbours in the log and with its camera's board
+// clock is a bad message (BadReason::kReceiveTime) and skipped.
 //
 // Every message is validated before it is decoded (proto/vsn_check.h: the
 // fingerprint, counts against the payload) and after (camera id in range and
@@ -58,7 +64,9 @@ enum class BadReason {
   kImageSize,    // width/height differ from the camera file's
   kCoordinates,  // a non-finite value or a centroid outside the image
   kField,        // another field out of range (negative sequence, counters, time)
+  kReceiveTime,  // a log's receive time off its neighbours' and its board clock's
 };
+constexpr int kNumBadReasons = 7;
 const char* BadReasonName(BadReason reason);
 
 struct InputStats {
@@ -66,8 +74,10 @@ struct InputStats {
   int64_t blob_lists = 0;               // valid vsn.blob_list_t
   int64_t statuses = 0;                 // valid vsn.edge_status_t
   int64_t other_channels = 0;           // messages on channels that are not ours (ignored)
-  int64_t bad[6] = {0, 0, 0, 0, 0, 0};  // rejected messages, indexed by BadReason
+  int64_t bad[kNumBadReasons] = {};     // rejected messages, indexed by BadReason
   std::string last_bad;                 // the last rejection, "CHANNEL: reason"
+  int64_t log_bad_spans = 0;            // a log's places with broken framing (skipped)
+  int64_t log_skipped_bytes = 0;        // ... and the bytes skipped there
 
   int64_t Bad() const;
   int64_t Bad(BadReason r) const { return bad[static_cast<int>(r)]; }
@@ -90,7 +100,7 @@ int ChannelCameraId(const std::string& channel, char* kind);
 struct LcmInputOptions {
   std::string url;            // LCM URL; "" = LCM's default (LCM_DEFAULT_URL or udpm)
   std::string keep_log_path;  // when set, every message received is recorded there (lcm-logger
-                              // format; written to PATH.partial, renamed at Close)
+                              // format; through AtomicFile, renamed into place at Close)
 };
 
 // Subscribes to every channel of an LCM URL and hands out validated frames.
@@ -121,6 +131,9 @@ class LcmInput {
  private:
   struct Impl;
   void Handle(const char* channel, const void* data, int len, int64_t recv_us);
+  // A log's receive time off its neighbours and its board clock (then not
+  // remembered as a neighbour); camera -1 for messages without a board clock.
+  bool LogTimeIsBad(int camera, int64_t recv_us, int64_t board_us);
 
   std::unique_ptr<Impl> impl_;
   // Target of LCM's C callback (forwards to Handle()); lives as long as this.
@@ -130,6 +143,19 @@ class LcmInput {
   std::vector<EdgeStatus> status_;
   int64_t last_recv_us_ = 0;
 };
+
+// "corrupt log: N bytes skipped at K places" ("" when the log was clean).
+std::string LogDamageText(const InputStats& stats);
+
+// The live receive clock: µs, the wall clock at the first call advanced by
+// CLOCK_MONOTONIC since (so "since the epoch" near enough for a log, and
+// never stepped by NTP or an operator).
+int64_t LiveClockUs();
+// A live message's receive time on that clock: LCM stamps it with the wall
+// clock (lcm_recv_wall_us) when it arrives; it is handled at wall_now_us =
+// live_now_us. A stamp in the future or older than 2 s (the wall clock was
+// stepped in between) gives live_now_us.
+int64_t LiveReceiveTime(int64_t lcm_recv_wall_us, int64_t wall_now_us, int64_t live_now_us);
 
 // "file:///abs/path.lcmlog?speed=0" for a log path (relative paths are made
 // absolute): replay as fast as possible, in the log's order, with the log's
