@@ -9,6 +9,7 @@
 
 #include "host/lib/bundle.h"
 #include "host/lib/io_util.h"
+#include "host/lib/yaml_util.h"
 
 namespace vsn {
 
@@ -63,18 +64,23 @@ bool ReadTruthFolder(const std::string& dir, bool with_wand, TruthFolder* truth,
     if (!ReadWholeFile(cam_path, &text, error)) return false;
     cv::FileStorage fs(
         text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    const int m = static_cast<int>(fs["num_cameras"]);
-    if (m <= 0) {
-      if (error) *error = cam_path + ": num_cameras missing";
+    const cv::FileNode nc = fs["num_cameras"];
+    const int m = nc.isInt() ? static_cast<int>(nc) : 0;
+    if (m <= 0 || m > 4096) {
+      if (error) *error = cam_path + ": num_cameras missing or outside 1..4096";
       return false;
     }
     for (int c = 0; c < m; ++c) {
       const cv::FileNode n = fs["cam" + std::to_string(c)];
+      // Through the bounded reader: R and t stored as ints or floats are
+      // converted (never read as doubles), a huge rows/cols is refused.
       cv::Mat R, tt;
-      n["R"] >> R;
-      n["t"] >> tt;
-      if (R.rows != 3 || R.cols != 3 || tt.total() != 3) {
-        if (error) *error = cam_path + ": cam" + std::to_string(c) + ": R (3x3) and t (3x1) needed";
+      std::string why;
+      if (!n.isMap() || !ReadSmallMatrix(n["R"], 3, 3, &R, &why) || R.rows != 3 || R.cols != 3 ||
+          !ReadSmallMatrix(n["t"], 3, 3, &tt, &why) || tt.total() != 3) {
+        if (error)
+          *error = cam_path + ": cam" + std::to_string(c) + ": R (3x3) and t (3x1) needed" +
+                   (why.empty() ? "" : " (" + why + ")");
         return false;
       }
       Eigen::Matrix3d Re;

@@ -322,6 +322,9 @@ bool ReadDataset(const std::string& dir, Dataset* dataset, std::string* error) {
 
 bool WriteDataset(const std::string& dir, const Dataset& dataset, std::string* error) {
   if (!MakeDirs(dir + "/cameras", error)) return false;
+  // Every file to its temporary first, the renames last: a full disk leaves
+  // an existing dataset as it was (joins the caller's scope, if any).
+  DeferredRenames whole;
   for (size_t i = 0; i < dataset.cameras.size(); ++i) {
     if (!WriteCameraFile(dir + "/cameras/cam" + std::to_string(i) + ".yaml", dataset.cameras[i],
                          error))
@@ -335,7 +338,7 @@ bool WriteDataset(const std::string& dir, const Dataset& dataset, std::string* e
   }
   if (!dataset.points.empty() && !WritePointsCsv(dir + "/points.csv", dataset.points, error))
     return false;
-  return true;
+  return whole.Publish(error);
 }
 
 }  // namespace vsn

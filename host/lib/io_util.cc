@@ -125,16 +125,54 @@ void AtomicFile::Discard() {
 }
 
 bool AtomicWriteFile(const std::string& path, const std::string& contents, std::string* error) {
-  AtomicFile out;
-  if (!out.Open(path, error)) return false;
-  if (!contents.empty() && std::fwrite(contents.data(), 1, contents.size(), out.file()) !=
+  auto out = std::make_unique<AtomicFile>();
+  if (!out->Open(path, error)) return false;
+  if (!contents.empty() && std::fwrite(contents.data(), 1, contents.size(), out->file()) !=
                                contents.size()) {
     const int e = errno ? errno : EIO;
-    out.Discard();
+    out->Discard();
     if (error) *error = Reason(path, "write failed", e);
     return false;
   }
-  return out.Commit(error);
+  if (!out->Close(error)) return false;
+  if (DeferredRenames* scope = DeferredRenames::Current()) {
+    scope->Stage(std::move(out));
+    return true;
+  }
+  return out->Publish(error);
+}
+
+namespace {
+thread_local DeferredRenames* g_rename_scope = nullptr;
+}  // namespace
+
+DeferredRenames::DeferredRenames() : outer_(g_rename_scope) {
+  g_rename_scope = this;
+}
+
+DeferredRenames::~DeferredRenames() {
+  g_rename_scope = outer_;
+  // Unpublished temporaries are removed by ~AtomicFile.
+}
+
+DeferredRenames* DeferredRenames::Current() {
+  return g_rename_scope;
+}
+
+void DeferredRenames::Stage(std::unique_ptr<AtomicFile> file) {
+  // A nested scope hands its files to the outermost one.
+  DeferredRenames* s = this;
+  while (s->outer_) s = s->outer_;
+  s->staged_.push_back(std::move(file));
+}
+
+bool DeferredRenames::Publish(std::string* error) {
+  if (outer_) return true;  // nested: the outer scope renames
+  bool ok = true;
+  for (auto& f : staged_)
+    if (ok && !f->Publish(error)) ok = false;
+  staged_.clear();  // the rest (after a failure) is removed
+  return ok;
 }
 
 bool ReadWholeFile(const std::string& path, std::string* contents, std::string* error) {

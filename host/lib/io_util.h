@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstdio>
+#include <memory>
 #include <string>
+#include <vector>
 
 namespace vsn {
 
@@ -53,7 +55,35 @@ class AtomicFile {
 std::string AtomicTempTemplate(const std::string& path);
 
 // Writes `contents` to `path` through AtomicFile. Creates no folders.
+// Inside a DeferredRenames scope (this thread) the temporary is written and
+// closed at once but renamed only by the scope's Publish().
 bool AtomicWriteFile(const std::string& path, const std::string& contents, std::string* error);
+
+// A folder written as a whole (a dataset, a simulator's output): while one
+// of these lives, every AtomicWriteFile of this thread writes its temporary
+// and defers the rename; Publish() renames them all, last. A write error
+// (a full disk) therefore leaves every old file in place and nothing new.
+// Without Publish() the temporaries are removed. A scope opened inside
+// another joins it: its Publish() is a no-op, the outer one renames.
+class DeferredRenames {
+ public:
+  DeferredRenames();
+  ~DeferredRenames();
+  DeferredRenames(const DeferredRenames&) = delete;
+  DeferredRenames& operator=(const DeferredRenames&) = delete;
+
+  // Renames every staged file into place, in the order written. False on
+  // the first failure (the remaining temporaries are removed).
+  bool Publish(std::string* error);
+  // Takes a closed AtomicFile to rename at Publish().
+  void Stage(std::unique_ptr<AtomicFile> file);
+  // The innermost scope of this thread, or nullptr.
+  static DeferredRenames* Current();
+
+ private:
+  DeferredRenames* outer_;
+  std::vector<std::unique_ptr<AtomicFile>> staged_;
+};
 
 // Reads a whole file. False (with "PATH: reason") if it cannot be read.
 bool ReadWholeFile(const std::string& path, std::string* contents, std::string* error);

@@ -1,6 +1,7 @@
 #include "host/lib/report.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -16,6 +17,7 @@
 
 #include "host/lib/io_util.h"
 #include "host/lib/svg.h"
+#include "host/lib/yaml_util.h"
 // The k-means++ selection (host/lib/point_selection.h) is drawn when the
 // library has it; the page says so when it does not.
 #if __has_include("host/lib/point_selection.h") && !defined(VSN_REPORT_NO_POINT_SELECTION)
@@ -128,11 +130,9 @@ bool NodeNumbers(const cv::FileNode& n, std::vector<double>* out, int* rows = nu
       out->push_back(static_cast<double>(n));
       r = c = 1;
     } else if (n.isMap()) {
+      // The bounded reader: rows x cols must match the values the file holds.
       cv::Mat m;
-      n >> m;
-      if (m.empty()) return false;
-      m = m.reshape(1);
-      m.convertTo(m, CV_64F);
+      if (!ReadSmallMatrix(n, INT_MAX, INT_MAX, &m, nullptr)) return false;
       r = m.rows;
       c = m.cols;
       for (int i = 0; i < m.rows; ++i)

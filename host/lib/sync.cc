@@ -125,20 +125,36 @@ bool FrameSync::Anchor(int c, bool force) {
     has_h_ = true;
     stats_.reference_camera = c;
   }
+  // Sequence numbers and clocks relative to the buffer's first message, in
+  // integers: a sequence near INT64_MAX is not exact in a double (nor is
+  // seq * T), and would make every message look inconsistent.
+  const int64_t seq_base = buf[0].seq, t_base = buf[0].t_rt;
   std::vector<double> x;
-  for (const auto& m : buf) x.push_back(static_cast<double>(m.seq) - (AnchorTime(m) - h_) / T_);
+  for (const auto& m : buf)
+    x.push_back(static_cast<double>(m.seq - seq_base) - (AnchorTime(m) - h_) / T_);
   const double x_med = Median(x);
-  cam.state.seq0 = static_cast<int64_t>(std::llround(x_med));
-  cam.state.anchor_residual = x_med - static_cast<double>(cam.state.seq0);
+  const int64_t x_int = static_cast<int64_t>(std::llround(x_med));
+  int64_t seq0 = 0;
+  if (!std::isfinite(x_med) || std::fabs(x_med) > 4.0e18 ||
+      __builtin_add_overflow(seq_base, x_int, &seq0)) {
+    cam.state.inconsistent += static_cast<int64_t>(buf.size());
+    buf.clear();
+    return false;
+  }
+  cam.state.seq0 = seq0;
+  cam.state.anchor_residual = x_med - static_cast<double>(x_int);
   // The board-clock line through the buffer; drop messages off it.
+  auto clock_residual = [&](const Msg& m) {
+    return static_cast<double>(m.t_rt - t_base) - static_cast<double>(m.seq - seq_base) * T_;
+  };
   std::vector<double> a;
-  for (const auto& m : buf) a.push_back(static_cast<double>(m.t_rt) - m.seq * T_);
+  for (const auto& m : buf) a.push_back(clock_residual(m));
   const double a_med = Median(a);
   std::vector<Msg> msgs = std::move(buf);
   buf.clear();
   bool have_last = false;
   for (auto& m : msgs) {
-    if (std::fabs(static_cast<double>(m.t_rt) - m.seq * T_ - a_med) > opt_.tolerance * T_) {
+    if (std::fabs(clock_residual(m) - a_med) > opt_.tolerance * T_) {
       ++cam.state.inconsistent;
       continue;
     }

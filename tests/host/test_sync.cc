@@ -40,6 +40,7 @@ struct StreamSpec {
   int64_t reset_cam = -1, reset_frame = 0;              // sequence restarts at 0 there
   int64_t jump_cam = -1, jump_frame = 0;                // board clock jumps +3.7 s there
   std::vector<double> extra_latency_us = {0, 0, 0, 0};  // per camera, on top of 0.3..1.8 ms
+  int64_t big_seq_cam = -1, big_seq_base = 0;           // camera whose sequence starts there
   unsigned seed = 1;
 };
 
@@ -64,6 +65,7 @@ std::vector<CameraFrame> MakeStream(const StreamSpec& s,
       f.camera = c;
       int64_t seq = 5000 + 777 * c + k;
       if (c == s.reset_cam && k >= s.reset_frame) seq = k - s.reset_frame;
+      if (c == s.big_seq_cam) seq = s.big_seq_base + k;
       f.sequence = seq;
       const double t_true = k * kT;
       double t_rt = t_true * (1 + s.drift_ppm[c] * 1e-6) + s.offset_us[c] + jit(rng);
@@ -225,6 +227,34 @@ void test_tight_clocks_no_reorder_is_exact(void** state) {
   assert_true(sync.stats().held_max < 40);
 }
 
+// One camera's sequence numbers near INT64_MAX (a board that never reset, or
+// a hostile one): the sequence arithmetic is integer, so every camera's
+// frames are still grouped exactly (in doubles, seq * T and seq - (t - h) / T
+// lose the units digit and more: every message looked inconsistent).
+void test_sequence_near_int64_max(void** state) {
+  (void)state;
+  StreamSpec s;
+  s.cameras = 4;
+  s.frames = 1000;
+  s.drop = 0;
+  s.dup = 0;
+  s.reorder_us = 0;
+  s.offset_us.assign(4, 0.0);
+  s.drift_ppm.assign(4, 0.0);
+  s.big_seq_cam = 2;
+  s.big_seq_base = INT64_MAX - 5000;
+  std::map<std::pair<int, int64_t>, int> pub;
+  const auto msgs = MakeStream(s, &pub);
+  SyncOptions opt;
+  opt.frame_period_us = kT;
+  const Result r = RunSync(msgs, 4, opt);
+  std::printf("  seq near INT64_MAX: %zu frames, %lld recovered of %zu, %lld wrong\n",
+              r.frames.size(), static_cast<long long>(r.recovered), pub.size(),
+              static_cast<long long>(r.wrong));
+  assert_int_equal(r.wrong, 0);
+  assert_int_equal(r.recovered, static_cast<int64_t>(pub.size()));
+}
+
 // Boards synchronized (offsets 0.2 ms) but one with 7 ms more latency than
 // the others (T = 10 ms): receive-time anchoring groups its frames one
 // trigger off and says its alignment is marginal; board-clock anchoring is
@@ -289,6 +319,7 @@ int main(void) {
       cmocka_unit_test(test_sequence_reset_and_clock_jump),
       cmocka_unit_test(test_tight_clocks_no_reorder_is_exact),
       cmocka_unit_test(test_board_clock_anchoring),
+      cmocka_unit_test(test_sequence_near_int64_max),
       cmocka_unit_test(test_garbage_flood_bounded),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -1,6 +1,5 @@
 // The messages the edges would publish for a simulated capture: an
 // lcm-logger log file, or live publishing to an LCM URL.
-#include <lcm/eventlog.h>
 #include <lcm/lcm.h>
 #include <unistd.h>
 
@@ -8,8 +7,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <thread>
 
+#include "host/lib/event_log.h"
+#include "host/lib/io_util.h"
 #include "tools/vsnsim/rng.h"
 #include "tools/vsnsim/sim.h"
 #include "vsn/blob_list_t.hpp"
@@ -180,43 +182,29 @@ bool ForEachLcmEvent(const Scene& scene, const SimResult& result,
 
 bool WriteLcmLog(const std::string& path, const Scene& scene, const SimResult& result,
                  std::string* error) {
-  const std::string tmp = path + ".tmp." + std::to_string(getpid());
-  lcm_eventlog_t* log = lcm_eventlog_create(tmp.c_str(), "w");
-  if (!log) {
-    if (error) *error = path + ": cannot create the log file";
-    return false;
-  }
+  // Through the one atomic writer: a fresh temporary (never a planted
+  // symlink), every write and the final flush checked, renamed when whole.
+  AtomicFile log;
+  if (!log.Open(path, error)) return false;
   int64_t n = 0;
   bool write_failed = false;
   const bool ok = ForEachLcmEvent(
       scene, result,
       [&](const LcmEvent& e) {
-        lcm_eventlog_event_t ev;
-        ev.eventnum = n++;
-        ev.timestamp = e.timestamp_us;
-        ev.channellen = static_cast<int32_t>(e.channel.size());
-        ev.datalen = static_cast<int32_t>(e.data.size());
-        ev.channel = const_cast<char*>(e.channel.c_str());
-        ev.data = const_cast<uint8_t*>(e.data.data());
-        if (lcm_eventlog_write_event(log, &ev) != 0) {
+        if (!WriteLogEvent(log.file(), n++, e.timestamp_us, e.channel, e.data.data(),
+                           static_cast<int32_t>(e.data.size()))) {
           write_failed = true;
           return false;
         }
         return true;
       },
       error);
-  lcm_eventlog_destroy(log);
   if (!ok || write_failed) {
-    if (write_failed && error) *error = path + ": write failed";
-    unlink(tmp.c_str());
+    if (write_failed && error) *error = path + ": write failed: " + std::strerror(errno);
+    log.Discard();
     return false;
   }
-  if (rename(tmp.c_str(), path.c_str()) != 0) {
-    if (error) *error = path + ": cannot rename the temporary log into place";
-    unlink(tmp.c_str());
-    return false;
-  }
-  return true;
+  return log.Commit(error);
 }
 
 bool PublishLive(const std::string& url, const Scene& scene, const SimResult& result, double rate,

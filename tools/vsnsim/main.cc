@@ -8,6 +8,7 @@
 #include <string>
 
 #include "host/lib/dataset.h"
+#include "host/lib/io_util.h"
 #include "tools/vsnsim/check.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
@@ -175,8 +176,11 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (!out_dir.empty()) {
+    // The folder as a whole: every file (dataset and truth) to its temporary
+    // first, the renames last, so a full disk changes nothing.
+    vsn::DeferredRenames whole;
     if (!vsn::WriteDataset(out_dir, result.dataset, &error) ||
-        !WriteTruth(out_dir + "/truth", result.truth, scene, &error)) {
+        !WriteTruth(out_dir + "/truth", result.truth, scene, &error) || !whole.Publish(&error)) {
       std::fprintf(stderr, "vsnsim: %s\n", error.c_str());
       return 1;
     }
