@@ -39,6 +39,10 @@ bool ForEachCsvRow(const std::string& path, size_t min_cols, std::string* error,
   std::vector<double> v;
   while (std::getline(ss, line)) {
     ++line_no;
+    if (line.size() > 4096) {  // before splitting it into values
+      if (error) *error = path + ":" + std::to_string(line_no) + ": line longer than 4096 characters";
+      return false;
+    }
     if (line_no == 1 || line.empty()) continue;
     if (!SplitCsvLine(line, &v) || v.size() < min_cols) {
       if (error) *error = path + ":" + std::to_string(line_no) + ": malformed row";

@@ -21,6 +21,9 @@ std::vector<double> WandSpec::Offsets() const {
 
 namespace {
 
+constexpr size_t kMaxCsvLine = 4096;        // characters of one CSV line (a row is ~40)
+constexpr double kMinTriangleMetres = 0.01;  // floor triangle: sides and D's distance from E-G
+
 // Splits one CSV line on commas (no quoting: the format has only numbers).
 std::vector<std::string> SplitCsv(const std::string& line) {
   std::vector<std::string> out;
@@ -87,6 +90,9 @@ bool ParseObservationCsv(const std::string& text, const std::string& path, const
   };
   while (std::getline(in, line)) {
     ++line_no;
+    // Before splitting: a 10 MB line of commas would be 10 million strings.
+    if (line.size() > kMaxCsvLine)
+      return fail("line longer than " + std::to_string(kMaxCsvLine) + " characters");
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cols = SplitCsv(line);
     if (!have_header) {
@@ -258,6 +264,16 @@ bool ReadTriangleFile(const std::string& path, TriangleSpec* triangle, std::stri
         t.names.push_back(static_cast<std::string>(n));
       }
     }
+    // E, F, G on a line, D off it: a world frame needs both (all markers at
+    // 0, or D on the E-G line, would silently leave the reference camera's).
+    const Eigen::Vector3d e = t.markers.row(0), g = t.markers.row(2), d = t.markers.row(3);
+    const auto& nm = t.names;
+    if ((g - e).norm() < kMinTriangleMetres)
+      return fail("degenerate triangle: " + nm[0] + " and " + nm[2] + " coincide");
+    const double off_line = (d - e).cross((g - e).normalized()).norm();
+    if (off_line < kMinTriangleMetres)
+      return fail("degenerate triangle: " + nm[3] + " is on the " + nm[0] + "-" + nm[1] + "-" +
+                  nm[2] + " line (" + std::to_string(off_line * 1000) + " mm off it)");
     *triangle = t;
     return true;
   } catch (const std::exception& e) {

@@ -153,9 +153,14 @@ bool EventLogReader::Next(LogEvent* ev) {
       if (!ok && !error_.empty()) return false;
       ok = ok && std::all_of(channel.begin(), channel.end(),
                              [](char c) { return c > 0x20 && c < 0x7f; });
-      // The next event's magic must follow (or the end of the file): a wrong
-      // length that still fits the file is caught here.
-      ok = ok && (size_ - end < 4 || (ReadAt(end, next, 4) && Be32(next) == kEventLogMagic));
+      // The next event's magic should follow (or the end of the file). When
+      // it does not, a magic inside the claimed span means the length
+      // swallowed the next event (a wrong length that still fits the file):
+      // the event is bad. Otherwise garbage follows a good event.
+      if (ok && size_ - end >= 4 && !(ReadAt(end, next, 4) && Be32(next) == kEventLogMagic)) {
+        if (!error_.empty()) return false;
+        ok = FindMagic(pos_ + 1) >= end;
+      }
       if (ok) {
         ev->eventnum = static_cast<int64_t>(Be64(h + 4));
         ev->timestamp_us = static_cast<int64_t>(Be64(h + 12));

@@ -6,8 +6,9 @@
 // reader trusts both lengths: a data length of 0x7fffffff segfaults it and a
 // merely too large one swallows the rest of the file. This reader accepts an
 // event only when its lengths fit in what is left of the file, its channel
-// is printable, and the next event's magic (or the end of the file) follows
-// it; otherwise it skips ahead to the next magic and counts what it skipped.
+// is printable, and no magic hides inside its claimed span unless the next
+// event's magic (or the end of the file) follows it; otherwise it skips
+// ahead to the next magic and counts what it skipped.
 #pragma once
 
 #include <cstdint>

@@ -176,18 +176,40 @@ bool DeferredRenames::Publish(std::string* error) {
 }
 
 bool ReadWholeFile(const std::string& path, std::string* contents, std::string* error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    if (error) *error = path + ": cannot open: " + std::strerror(errno);
+  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    if (error) *error = Reason(path, "cannot open", errno);
     return false;
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) {
-    if (error) *error = path + ": read error";
+  // Regular files of bounded size only: /dev/zero or a FIFO in a dataset
+  // would be read forever.
+  struct stat st = {};
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size > kMaxReadFileBytes) {
+    close(fd);
+    if (error)
+      *error = path + (S_ISREG(st.st_mode) ? ": larger than " +
+                                                 std::to_string(kMaxReadFileBytes >> 20) + " MiB"
+                                           : ": not a regular file");
     return false;
   }
-  *contents = ss.str();
+  std::string text;
+  text.resize(static_cast<size_t>(st.st_size));
+  size_t got = 0;
+  while (got < text.size()) {
+    const ssize_t n = read(fd, &text[got], text.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int e = errno;
+      close(fd);
+      if (error) *error = Reason(path, "read error", e);
+      return false;
+    }
+    if (n == 0) break;  // shrank meanwhile
+    got += static_cast<size_t>(n);
+  }
+  close(fd);
+  text.resize(got);
+  *contents = std::move(text);
   return true;
 }
 

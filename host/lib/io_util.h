@@ -85,7 +85,10 @@ class DeferredRenames {
   std::vector<std::unique_ptr<AtomicFile>> staged_;
 };
 
-// Reads a whole file. False (with "PATH: reason") if it cannot be read.
+// Reads a whole regular file of at most kMaxReadFileBytes. False (with
+// "PATH: reason") if it cannot be read, is not a regular file (/dev/zero, a
+// FIFO) or is larger.
+constexpr long long kMaxReadFileBytes = 4LL << 30;
 bool ReadWholeFile(const std::string& path, std::string* contents, std::string* error);
 
 // mkdir -p. False with a reason on failure.

@@ -32,3 +32,8 @@ FUZZ_OBJS_fuzz_blobs := $(call objs_of,edge/blobs.c)
 FUZZ_OBJS_fuzz_wand_id := $(call objs_of,host/lib/wand_id.cc host/lib/camera.cc host/lib/io_util.cc \
                             host/lib/yaml_util.cc host/lib/dataset.cc)
 FUZZ_LIBS_fuzz_wand_id := $(OPENCV_LIBS)
+
+FUZZ_OBJS_fuzz_calibration := $(call objs_of,host/lib/calibration_io.cc host/lib/camera.cc \
+                                host/lib/io_util.cc host/lib/yaml_util.cc)
+FUZZ_LIBS_fuzz_calibration := $(OPENCV_LIBS)
+FUZZ_OBJS_fuzz_event_log := $(call objs_of,host/lib/event_log.cc)
