@@ -26,7 +26,8 @@ int atomic_file_open(atomic_file_t *a, const char *path, char *err, int errlen) 
   if (fd < 0) {
     int e = errno;
     if (err && errlen > 0)
-      snprintf(err, (size_t)errlen, "%.200s: cannot create a temporary file: %s", path, strerror(e));
+      snprintf(err, (size_t)errlen, "%.200s: cannot create a temporary file: %s", path,
+               strerror(e));
     a->tmp[0] = 0;
     return -e;
   }

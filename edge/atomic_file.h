@@ -12,8 +12,8 @@
 #include <stdio.h>
 
 typedef struct atomic_file {
-  int fd;         /* the temporary, open for writing; -1 when closed */
-  FILE *f;        /* a stdio stream on fd (atomic_file_stream), or NULL; owned */
+  int fd;          /* the temporary, open for writing; -1 when closed */
+  FILE *f;         /* a stdio stream on fd (atomic_file_stream), or NULL; owned */
   char path[1024]; /* final name */
   char tmp[1100];  /* the temporary's name */
 } atomic_file_t;

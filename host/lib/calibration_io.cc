@@ -60,8 +60,8 @@ bool ReadInt(const cv::FileNode& n, int* x) {
   return true;
 }
 
-constexpr int kMaxCameras = 4096;    // cameras in one calibration.yaml
-constexpr int kMaxDistortion = 16;   // distortion coefficients
+constexpr int kMaxCameras = 4096;                      // cameras in one calibration.yaml
+constexpr int kMaxDistortion = 16;                     // distortion coefficients
 constexpr double kMaxExactFrame = 9007199254740992.0;  // 2^53: integers exact in a double
 
 }  // namespace
@@ -182,7 +182,8 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
     if (!fs.isOpened()) return fail("cannot open as OpenCV FileStorage YAML");
     const cv::FileNode root = fs.root();
     if (!root.isMap()) return fail("not a map of keys");
-    if (!ReadInt(fs["num_cameras"], &r.num_cameras)) return fail("num_cameras: missing or not an integer");
+    if (!ReadInt(fs["num_cameras"], &r.num_cameras))
+      return fail("num_cameras: missing or not an integer");
     if (r.num_cameras < 1 || r.num_cameras > kMaxCameras)
       return fail("num_cameras: " + std::to_string(r.num_cameras) + " outside 1.." +
                   std::to_string(kMaxCameras));
@@ -192,8 +193,8 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
           key.find_first_not_of("0123456789", 3) != std::string::npos)
         continue;
       if (key.size() > 8 || std::atoi(key.c_str() + 3) >= r.num_cameras)
-        return fail(key + ": more camera maps than num_cameras (" +
-                    std::to_string(r.num_cameras) + ")");
+        return fail(key + ": more camera maps than num_cameras (" + std::to_string(r.num_cameras) +
+                    ")");
     }
     if (!ReadInt(fs["reference_camera"], &r.reference_camera))
       return fail("reference_camera: missing or not an integer");
@@ -282,8 +283,8 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
       if (!ReadMat(fs["outliers"], -INT_MAX, 2, &out, &why)) return fail("outliers: " + why);
       for (int i = 0; i < out.rows(); ++i) {
         const double f = out(i, 0), cam = out(i, 1);
-        if (f < 0 || f > kMaxExactFrame || f != std::floor(f) || cam < 0 ||
-            cam >= r.num_cameras || cam != std::floor(cam))
+        if (f < 0 || f > kMaxExactFrame || f != std::floor(f) || cam < 0 || cam >= r.num_cameras ||
+            cam != std::floor(cam))
           return fail("outliers: row " + std::to_string(i) + " is not (frame, camera)");
         r.outliers.emplace_back(static_cast<int64_t>(f), static_cast<int>(cam));
       }

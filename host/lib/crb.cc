@@ -40,7 +40,8 @@ bool ForEachCsvRow(const std::string& path, size_t min_cols, std::string* error,
   while (std::getline(ss, line)) {
     ++line_no;
     if (line.size() > 4096) {  // before splitting it into values
-      if (error) *error = path + ":" + std::to_string(line_no) + ": line longer than 4096 characters";
+      if (error)
+        *error = path + ":" + std::to_string(line_no) + ": line longer than 4096 characters";
       return false;
     }
     if (line_no == 1 || line.empty()) continue;

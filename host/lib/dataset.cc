@@ -21,7 +21,7 @@ std::vector<double> WandSpec::Offsets() const {
 
 namespace {
 
-constexpr size_t kMaxCsvLine = 4096;        // characters of one CSV line (a row is ~40)
+constexpr size_t kMaxCsvLine = 4096;         // characters of one CSV line (a row is ~40)
 constexpr double kMinTriangleMetres = 0.01;  // floor triangle: sides and D's distance from E-G
 
 // Splits one CSV line on commas (no quoting: the format has only numbers).
@@ -149,7 +149,8 @@ bool ReadPointsCsv(const std::string& path, const std::vector<Camera>& cameras,
 bool ParsePointsCsv(const std::string& text, const std::string& path,
                     const std::vector<Camera>& cameras, std::vector<UnpairedObservation>* points,
                     std::string* error) {
-  if (!ParseObservationCsv(text, path, "point", cameras, points, &UnpairedObservation::point, error))
+  if (!ParseObservationCsv(text, path, "point", cameras, points, &UnpairedObservation::point,
+                           error))
     return false;
   for (size_t i = 1; i < points->size(); ++i) {
     const UnpairedObservation& a = (*points)[i - 1];
@@ -170,8 +171,8 @@ bool WritePointsCsv(const std::string& path, const std::vector<UnpairedObservati
   out.reserve(points.size() * 32 + 32);
   char buf[128];
   for (const auto& p : points) {
-    std::snprintf(buf, sizeof buf, "%lld,%d,%.7f,%.7f\n", static_cast<long long>(p.point),
-                  p.camera, p.uv.x(), p.uv.y());
+    std::snprintf(buf, sizeof buf, "%lld,%d,%.7f,%.7f\n", static_cast<long long>(p.point), p.camera,
+                  p.uv.x(), p.uv.y());
     out += buf;
   }
   return AtomicWriteFile(path, out, error);

@@ -72,7 +72,8 @@ bool EventLogReader::OpenFd(int fd, const std::string& name, std::string* error)
 bool EventLogReader::ReadAt(int64_t off, void* dst, size_t n) {
   if (off < 0 || off > size_ || static_cast<int64_t>(n) > size_ - off) return false;
   auto* out = static_cast<uint8_t*>(dst);
-  if (off >= buf_off_ && off + static_cast<int64_t>(n) <= buf_off_ + static_cast<int64_t>(buf_.size())) {
+  if (off >= buf_off_ &&
+      off + static_cast<int64_t>(n) <= buf_off_ + static_cast<int64_t>(buf_.size())) {
     std::memcpy(out, buf_.data() + (off - buf_off_), n);
     return true;
   }
@@ -151,8 +152,8 @@ bool EventLogReader::Next(LogEvent* ev) {
       uint8_t next[4] = {0, 0, 0, 0};
       bool ok = ReadAt(pos_ + kEventLogHeaderBytes, channel.data(), channel.size());
       if (!ok && !error_.empty()) return false;
-      ok = ok && std::all_of(channel.begin(), channel.end(),
-                             [](char c) { return c > 0x20 && c < 0x7f; });
+      ok = ok &&
+           std::all_of(channel.begin(), channel.end(), [](char c) { return c > 0x20 && c < 0x7f; });
       // The next event's magic should follow (or the end of the file). When
       // it does not, a magic inside the claimed span means the length
       // swallowed the next event (a wrong length that still fits the file):
@@ -194,7 +195,8 @@ bool WriteLogEvent(FILE* f, int64_t eventnum, int64_t timestamp_us, const std::s
   PutBe32(h + 24, static_cast<uint32_t>(len));
   return std::fwrite(h, 1, sizeof(h), f) == sizeof(h) &&
          std::fwrite(channel.data(), 1, channel.size(), f) == channel.size() &&
-         (len == 0 || std::fwrite(data, 1, static_cast<size_t>(len), f) == static_cast<size_t>(len));
+         (len == 0 ||
+          std::fwrite(data, 1, static_cast<size_t>(len), f) == static_cast<size_t>(len));
 }
 
 }  // namespace vsn

@@ -20,7 +20,7 @@ namespace vsn {
 
 constexpr uint32_t kEventLogMagic = 0xEDA1DA01u;
 constexpr int kEventLogHeaderBytes = 28;
-constexpr int kEventLogMaxChannel = 255;               // bytes of a channel name
+constexpr int kEventLogMaxChannel = 255;                // bytes of a channel name
 constexpr int64_t kEventLogMaxData = int64_t{1} << 26;  // 64 MiB per event
 
 struct LogEvent {

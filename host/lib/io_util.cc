@@ -127,8 +127,8 @@ void AtomicFile::Discard() {
 bool AtomicWriteFile(const std::string& path, const std::string& contents, std::string* error) {
   auto out = std::make_unique<AtomicFile>();
   if (!out->Open(path, error)) return false;
-  if (!contents.empty() && std::fwrite(contents.data(), 1, contents.size(), out->file()) !=
-                               contents.size()) {
+  if (!contents.empty() &&
+      std::fwrite(contents.data(), 1, contents.size(), out->file()) != contents.size()) {
     const int e = errno ? errno : EIO;
     out->Discard();
     if (error) *error = Reason(path, "write failed", e);
@@ -187,9 +187,9 @@ bool ReadWholeFile(const std::string& path, std::string* contents, std::string* 
   if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_size > kMaxReadFileBytes) {
     close(fd);
     if (error)
-      *error = path + (S_ISREG(st.st_mode) ? ": larger than " +
-                                                 std::to_string(kMaxReadFileBytes >> 20) + " MiB"
-                                           : ": not a regular file");
+      *error = path + (S_ISREG(st.st_mode)
+                           ? ": larger than " + std::to_string(kMaxReadFileBytes >> 20) + " MiB"
+                           : ": not a regular file");
     return false;
   }
   std::string text;

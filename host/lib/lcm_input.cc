@@ -249,8 +249,8 @@ struct LcmInput::Impl {
   LogEvent cur, next;
   bool has_next = false;
   bool has_prev = false;
-  int64_t prev_recv = 0;             // the last accepted receive time
-  std::vector<int64_t> cam_offset;   // per camera: receive time - board clock, last accepted
+  int64_t prev_recv = 0;            // the last accepted receive time
+  std::vector<int64_t> cam_offset;  // per camera: receive time - board clock, last accepted
   std::vector<uint8_t> cam_has_offset;
   std::string read_error;
 };
@@ -364,9 +364,9 @@ bool LcmInput::LogTimeIsBad(int camera, int64_t recv_us, int64_t board_us) {
   const bool has_next = im.has_next;
   const int64_t next = im.next.timestamp_us;
   // Off its neighbours: off each one it has, while they agree with each other.
-  const bool off_neighbours = (im.has_prev || has_next) && (!im.has_prev || off(recv_us, im.prev_recv)) &&
-                              (!has_next || off(recv_us, next)) &&
-                              (!(im.has_prev && has_next) || !off(next, im.prev_recv));
+  const bool off_neighbours =
+      (im.has_prev || has_next) && (!im.has_prev || off(recv_us, im.prev_recv)) &&
+      (!has_next || off(recv_us, next)) && (!(im.has_prev && has_next) || !off(next, im.prev_recv));
   // Off its board clock: receive minus board time moved (no board clock: no evidence).
   bool off_board = true;
   if (camera >= 0 && camera < static_cast<int>(im.cam_has_offset.size()) &&

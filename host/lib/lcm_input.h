@@ -70,14 +70,14 @@ constexpr int kNumBadReasons = 7;
 const char* BadReasonName(BadReason reason);
 
 struct InputStats {
-  int64_t messages = 0;                 // everything received on any channel
-  int64_t blob_lists = 0;               // valid vsn.blob_list_t
-  int64_t statuses = 0;                 // valid vsn.edge_status_t
-  int64_t other_channels = 0;           // messages on channels that are not ours (ignored)
-  int64_t bad[kNumBadReasons] = {};     // rejected messages, indexed by BadReason
-  std::string last_bad;                 // the last rejection, "CHANNEL: reason"
-  int64_t log_bad_spans = 0;            // a log's places with broken framing (skipped)
-  int64_t log_skipped_bytes = 0;        // ... and the bytes skipped there
+  int64_t messages = 0;              // everything received on any channel
+  int64_t blob_lists = 0;            // valid vsn.blob_list_t
+  int64_t statuses = 0;              // valid vsn.edge_status_t
+  int64_t other_channels = 0;        // messages on channels that are not ours (ignored)
+  int64_t bad[kNumBadReasons] = {};  // rejected messages, indexed by BadReason
+  std::string last_bad;              // the last rejection, "CHANNEL: reason"
+  int64_t log_bad_spans = 0;         // a log's places with broken framing (skipped)
+  int64_t log_skipped_bytes = 0;     // ... and the bytes skipped there
 
   int64_t Bad() const;
   int64_t Bad(BadReason r) const { return bad[static_cast<int>(r)]; }

@@ -1,6 +1,7 @@
 /* PGM frames (edge/pgm.c) and the file sources (edge/filesrc.c): header
  * parsing (comments, malformed and truncated files), 8/16-bit scaling,
  * atomic writes, directory name order, size changes, raw streams. */
+#include <dirent.h>
 #include <errno.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -16,6 +17,20 @@
 
 #include "edge/filesrc.h"
 #include "edge/pgm.h"
+
+/* Files of dir whose names end in ".partial" (temporaries left behind). */
+static int count_partial(const char *dir) {
+  DIR *d = opendir(dir);
+  if (!d) return -1;
+  int n = 0;
+  struct dirent *e;
+  while ((e = readdir(d)) != NULL) {
+    size_t l = strlen(e->d_name);
+    if (l > 8 && strcmp(e->d_name + l - 8, ".partial") == 0) n++;
+  }
+  closedir(d);
+  return n;
+}
 
 static char tmpdir[64];
 
@@ -115,9 +130,7 @@ static void test_write_read(void **state) {
   snprintf(p, sizeof(p), "%s/w.pgm", tmpdir);
   /* A 3x3 view with stride 4. */
   assert_int_equal(pgm_write_8bit(p, img, 3, 3, 4), 0);
-  char tmp[300];
-  snprintf(tmp, sizeof(tmp), "%s.tmp", p);
-  assert_int_not_equal(access(tmp, F_OK), 0);
+  assert_int_equal(count_partial(tmpdir), 0); /* the temporary was renamed */
   uint8_t buf[64];
   long n = pgm_read_file(p, buf, sizeof(buf));
   assert_true(n > 0);

@@ -5,6 +5,7 @@
  * blobs the detector finds in the same frames in-process; the CSV must agree
  * with the log; status messages, overflow and mask flags, --save-frames and
  * the one-line errors for bad input. */
+#include <dirent.h>
 #include <errno.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -28,6 +29,20 @@
 #include "vsn_edge_status_t.h"
 
 enum { W = 160, H = 120, NFRAMES = 6, THR = 40 };
+
+/* Files of dir whose names end in ".partial" (temporaries left behind). */
+static int count_partial(const char *dir) {
+  DIR *d = opendir(dir);
+  if (!d) return -1;
+  int n = 0;
+  struct dirent *e;
+  while ((e = readdir(d)) != NULL) {
+    size_t l = strlen(e->d_name);
+    if (l > 8 && strcmp(e->d_name + l - 8, ".partial") == 0) n++;
+  }
+  closedir(d);
+  return n;
+}
 
 static char tmpdir[512];
 static char edge_bin[1024];
@@ -221,9 +236,7 @@ static void test_images_to_log_and_csv(void **state) {
   assert_int_equal(lg->last_state, VSN_EDGE_STATUS_T_STATE_STOPPED);
   assert_int_equal(lg->last_frames, NFRAMES);
   check_csv_against_log(csv, lg);
-  char tmpcsv[700];
-  snprintf(tmpcsv, sizeof(tmpcsv), "%s.tmp", csv);
-  assert_int_not_equal(access(tmpcsv, F_OK), 0);
+  assert_int_equal(count_partial(tmpdir), 0); /* the temporary was renamed */
   free_log(lg);
   free(lg);
 }
@@ -422,9 +435,7 @@ static void test_clear_errors(void **state) {
   snprintf(want, sizeof(want), "vsn-edge: %s: PGM is truncated\n", p);
   assert_string_equal(out, want);
   assert_int_not_equal(access(csv, F_OK), 0);
-  char tmpcsv[700];
-  snprintf(tmpcsv, sizeof(tmpcsv), "%s.tmp", csv);
-  assert_int_not_equal(access(tmpcsv, F_OK), 0);
+  assert_int_equal(count_partial(tmpdir), 0); /* nor its temporary */
 }
 
 static int setup(void **state) {

@@ -33,6 +33,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     Require(R.allFinite() && c.cam_from_world.translation.allFinite());
     Require((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-5);
   }
-  for (const auto& o : r.outliers) Require(o.first >= 0 && o.second >= 0 && o.second < r.num_cameras);
+  for (const auto& o : r.outliers)
+    Require(o.first >= 0 && o.second >= 0 && o.second < r.num_cameras);
   return 0;
 }

@@ -105,8 +105,9 @@ void test_wall_clock_step_keeps_frames(void**) {
     return sync.stats().complete_frames;
   };
   const int64_t wall = run(false), live = run(true);
-  std::printf("  complete frames across a -1 h wall-clock step: wall clock %lld, live clock %lld of %d\n",
-              static_cast<long long>(wall), static_cast<long long>(live), frames);
+  std::printf(
+      "  complete frames across a -1 h wall-clock step: wall clock %lld, live clock %lld of %d\n",
+      static_cast<long long>(wall), static_cast<long long>(live), frames);
   assert_int_equal(live, frames);
   // A stamp older than 2 s or in the future (a step between arrival and
   // handling) gives the handling time.
@@ -197,8 +198,8 @@ void test_event_log_reader_resyncs(void**) {
   for (int i = 0; i < 3; ++i)
     assert_true(vsn::WriteLogEvent(f, i, 1000 + i, "VSN_BLOBS_0", payload.data(), 100));
   // A header claiming 0x7fffffff bytes, then its (short) payload.
-  const uint8_t bad[28] = {0xED, 0xA1, 0xDA, 0x01, 0, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0,
-                           0, 0, 0, 9, 0, 0, 0, 11, 0x7f, 0xff, 0xff, 0xff};
+  const uint8_t bad[28] = {0xED, 0xA1, 0xDA, 0x01, 0, 0, 0, 0, 0, 0,  0,    3,    0,    0,
+                           0,    0,    0,    0,    0, 9, 0, 0, 0, 11, 0x7f, 0xff, 0xff, 0xff};
   assert_int_equal(std::fwrite(bad, 1, 28, f), 28);
   assert_int_equal(std::fwrite("VSN_BLOBS_0", 1, 11, f), 11);
   assert_int_equal(std::fwrite(payload.data(), 1, 100, f), 100);
@@ -223,7 +224,7 @@ void test_event_log_reader_resyncs(void**) {
               static_cast<long long>(r.stats().skipped_bytes));
   assert_true(r.error().empty());
   assert_true(nums == std::vector<int64_t>({0, 1, 2, 4, 5, 6}));
-  assert_int_equal(r.stats().bad_spans, 3);                // bad header, garbage, truncated tail
+  assert_int_equal(r.stats().bad_spans, 3);                 // bad header, garbage, truncated tail
   assert_int_equal(r.stats().skipped_bytes, 139 + 8 + 50);  // exactly those bytes
   RemoveDir(dir);
 }
