@@ -1,7 +1,6 @@
 // A moving rigid body of markers; see rigid_body.h.
 #include "tools/vsnsim/rigid_body.h"
 
-#include <lcm/eventlog.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -12,6 +11,7 @@
 #include <Eigen/Geometry>
 
 #include "host/lib/calibration_io.h"
+#include "host/lib/event_log.h"
 #include "host/lib/io_util.h"
 #include "vsn/blob_list_t.hpp"
 
@@ -136,12 +136,8 @@ bool SimulateRigidBody(const Scene& scene, const RigidBodyOptions& options, Rigi
 
 bool WriteRigidBodyLog(const std::string& path, const Scene& scene, const RigidBodyRun& run,
                        std::string* error) {
-  const std::string tmp = path + ".tmp." + std::to_string(getpid());
-  lcm_eventlog_t* log = lcm_eventlog_create(tmp.c_str(), "w");
-  if (!log) {
-    if (error) *error = path + ": cannot create the log file";
-    return false;
-  }
+  AtomicFile log;  // the one atomic writer (fresh temporary, checked writes)
+  if (!log.Open(path, error)) return false;
   const int M = static_cast<int>(scene.cameras.size());
   const double period_us = 1e6 / scene.fps;
   struct Ev {
@@ -194,46 +190,29 @@ bool WriteRigidBodyLog(const std::string& path, const Scene& scene, const RigidB
     }
     for (const Ev& e : evs) {
       const std::string channel = "VSN_BLOBS_" + std::to_string(e.camera);
-      lcm_eventlog_event_t ev;
-      ev.eventnum = eventnum++;
-      ev.timestamp = e.recv;
-      ev.channellen = static_cast<int32_t>(channel.size());
-      ev.datalen = static_cast<int32_t>(e.data.size());
-      ev.channel = const_cast<char*>(channel.c_str());
-      ev.data = const_cast<uint8_t*>(e.data.data());
-      if (lcm_eventlog_write_event(log, &ev) != 0) ok = false;
+      if (!WriteLogEvent(log.file(), eventnum++, e.recv, channel, e.data.data(),
+                         static_cast<int32_t>(e.data.size())))
+        ok = false;
     }
     if (!ok) break;
   }
-  lcm_eventlog_destroy(log);
-  if (!ok || rename(tmp.c_str(), path.c_str()) != 0) {
-    if (error)
-      *error = path + (ok ? ": cannot rename the temporary log into place" : ": write failed");
-    unlink(tmp.c_str());
-    return false;
+  if (!ok) {
+    if (error) *error = path + ": write failed";
+    return false;  // ~AtomicFile removes the temporary
   }
-  return true;
+  return log.Commit(error);
 }
 
 bool WriteRigidBodyTruth(const std::string& path, const RigidBodyRun& run, std::string* error) {
-  const std::string tmp = path + ".tmp." + std::to_string(getpid());
-  FILE* f = std::fopen(tmp.c_str(), "w");
-  if (!f) {
-    if (error) *error = path + ": cannot create";
-    return false;
-  }
+  AtomicFile out;
+  if (!out.Open(path, error)) return false;
+  FILE* f = out.file();
   std::fprintf(f, "trigger,marker,x,y,z\n");
   for (const RigidBodyFrame& fr : run.frames)
     for (size_t m = 0; m < fr.markers.size(); ++m)
       std::fprintf(f, "%lld,%zu,%.9g,%.9g,%.9g\n", static_cast<long long>(fr.trigger), m,
                    fr.markers[m].x(), fr.markers[m].y(), fr.markers[m].z());
-  const bool ok = std::fflush(f) == 0 && !std::ferror(f);
-  if (std::fclose(f) != 0 || !ok || rename(tmp.c_str(), path.c_str()) != 0) {
-    if (error) *error = path + ": write failed";
-    unlink(tmp.c_str());
-    return false;
-  }
-  return true;
+  return out.Commit(error);
 }
 
 bool WriteTrueCalibration(const std::string& path, const Scene& scene, std::string* error) {
