@@ -580,23 +580,23 @@ int main(int argc, char **argv) {
             o.save_dir);
     exit_code = 1;
   }
-  if (pub.publish_errors > 0) {
-    const char *url = o.lcm_url ? o.lcm_url : getenv("LCM_DEFAULT_URL");
-    int to_file = url && strncmp(url, "file://", 7) == 0;
-    fprintf(stderr, "vsn-edge: %lld LCM messages could not be published%s\n",
-            (long long)pub.publish_errors, to_file ? " (the log is incomplete)" : "");
-    if (to_file) exit_code = 1;
-  }
 
 done:
   if (pub_ok) {
     /* Nothing partial: drop the CSV of a failed run. */
     if (exit_code != 0) publish_discard_csv(&pub);
     const int had_csv = pub.csv != NULL;
+    const int to_file = pub.log_on;
     int cr = publish_close(&pub);
     if (cr != 0 && had_csv) {
       fprintf(stderr, "vsn-edge: %s: write failed: %s\n", o.csv, strerror(-cr));
       exit_code = 1;
+    }
+    /* A log (file://...?mode=w) must be complete: a failed write is exit 1. */
+    if (pub.publish_errors > 0) {
+      fprintf(stderr, "vsn-edge: %lld LCM messages could not be published%s\n",
+              (long long)pub.publish_errors, to_file ? " (no log written)" : "");
+      if (to_file) exit_code = 1;
     }
   }
   if (det_ok) blobs_release(&det);

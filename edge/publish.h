@@ -31,7 +31,12 @@ typedef struct publish {
   uint8_t blob_buf[PUBLISH_BLOB_BUF];
   uint8_t status_buf[PUBLISH_STATUS_BUF];
   int64_t sent;           /* blob lists published */
-  int64_t publish_errors; /* lcm_publish() failures (blob lists and statuses) */
+  int64_t publish_errors; /* failed publishes (blob lists and statuses) */
+  /* A file:///PATH?mode=w URL is written here, not by LCM's file provider
+   * (which follows symlinks, writes in place and ignores write errors). */
+  int log_on;
+  atomic_file_t log_file;
+  int64_t log_events;
   FILE *csv;              /* NULL when off; the stream of csv_file */
   atomic_file_t csv_file; /* the CSV's temporary */
 } publish_t;
@@ -46,8 +51,10 @@ typedef struct publish_meta {
   int32_t frames_dropped;
 } publish_meta_t;
 
-/* url NULL = LCM's default provider; use_lcm 0 = no LCM at all. Returns 0 or
- * -errno with a reason in err. */
+/* url NULL = LCM's default provider; use_lcm 0 = no LCM at all. A
+ * "file:///PATH?mode=w" URL is written by publish itself (lcm-logger format,
+ * through atomic_file.h; renamed at publish_close). Returns 0 or -errno with
+ * a reason in err. */
 int publish_init(publish_t *p, int use_lcm, const char *url, int camera_id, char *err, int errlen);
 int publish_open_csv(publish_t *p, const char *path, char *err, int errlen);
 

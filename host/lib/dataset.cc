@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
 #include "host/lib/io_util.h"

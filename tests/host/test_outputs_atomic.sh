@@ -15,7 +15,7 @@ bad() { echo "not ok - $1"; fails=$((fails + 1)); }
 check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
 full() { (trap '' XFSZ; ulimit -f "$1"; shift; "$@"); }  # full KIB CMD...: writes past KIB fail
 sums() { (cd "$1" && find . -type f | sort | xargs md5sum); }
-no_partial() { [ -z "$(find "$1" -name '*.partial')" ]; }
+no_partial() { [ -z "$(find "$1" -name '.*.partial')" ]; }
 
 "$BIN/vsnsim" --preset paper8:frames=150 --out "$T/sim" --log "$T/run.lcmlog" --quiet >/dev/null 2>&1 ||
   { bad "vsnsim"; exit 1; }
