@@ -227,7 +227,8 @@ void test_tight_clocks_no_reorder_is_exact(void** state) {
   assert_true(sync.stats().held_max < 40);
 }
 
-// One camera's sequence numbers near INT64_MAX (a board that never reset, or
+// One camera (the reference, frame period estimated) with sequence numbers
+// near INT64_MAX (a board that never reset, or
 // a hostile one): the sequence arithmetic is integer, so every camera's
 // frames are still grouped exactly (in doubles, seq * T and seq - (t - h) / T
 // lose the units digit and more: every message looked inconsistent).
@@ -241,13 +242,11 @@ void test_sequence_near_int64_max(void** state) {
   s.reorder_us = 0;
   s.offset_us.assign(4, 0.0);
   s.drift_ppm.assign(4, 0.0);
-  s.big_seq_cam = 2;
+  s.big_seq_cam = 0;
   s.big_seq_base = INT64_MAX - 5000;
   std::map<std::pair<int, int64_t>, int> pub;
   const auto msgs = MakeStream(s, &pub);
-  SyncOptions opt;
-  opt.frame_period_us = kT;
-  const Result r = RunSync(msgs, 4, opt);
+  const Result r = RunSync(msgs, 4);
   std::printf("  seq near INT64_MAX: %zu frames, %lld recovered of %zu, %lld wrong\n",
               r.frames.size(), static_cast<long long>(r.recovered), pub.size(),
               static_cast<long long>(r.wrong));
