@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
 #include "host/lib/io_util.h"
@@ -20,6 +21,9 @@ std::vector<double> WandSpec::Offsets() const {
 }
 
 namespace {
+
+constexpr size_t kMaxCsvLine = 4096;         // characters of one CSV line (a row is ~40)
+constexpr double kMinTriangleMetres = 0.01;  // floor triangle: sides and D's distance from E-G
 
 // Splits one CSV line on commas (no quoting: the format has only numbers).
 std::vector<std::string> SplitCsv(const std::string& line) {
@@ -87,6 +91,9 @@ bool ParseObservationCsv(const std::string& text, const std::string& path, const
   };
   while (std::getline(in, line)) {
     ++line_no;
+    // Before splitting: a 10 MB line of commas would be 10 million strings.
+    if (line.size() > kMaxCsvLine)
+      return fail("line longer than " + std::to_string(kMaxCsvLine) + " characters");
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto cols = SplitCsv(line);
     if (!have_header) {
@@ -143,7 +150,8 @@ bool ReadPointsCsv(const std::string& path, const std::vector<Camera>& cameras,
 bool ParsePointsCsv(const std::string& text, const std::string& path,
                     const std::vector<Camera>& cameras, std::vector<UnpairedObservation>* points,
                     std::string* error) {
-  if (!ParseObservationCsv(text, path, "point", cameras, points, &UnpairedObservation::point, error))
+  if (!ParseObservationCsv(text, path, "point", cameras, points, &UnpairedObservation::point,
+                           error))
     return false;
   for (size_t i = 1; i < points->size(); ++i) {
     const UnpairedObservation& a = (*points)[i - 1];
@@ -164,8 +172,8 @@ bool WritePointsCsv(const std::string& path, const std::vector<UnpairedObservati
   out.reserve(points.size() * 32 + 32);
   char buf[128];
   for (const auto& p : points) {
-    std::snprintf(buf, sizeof buf, "%lld,%d,%.7f,%.7f\n", static_cast<long long>(p.point),
-                  p.camera, p.uv.x(), p.uv.y());
+    std::snprintf(buf, sizeof buf, "%lld,%d,%.7f,%.7f\n", static_cast<long long>(p.point), p.camera,
+                  p.uv.x(), p.uv.y());
     out += buf;
   }
   return AtomicWriteFile(path, out, error);
@@ -270,6 +278,16 @@ bool ReadTriangleFile(const std::string& path, TriangleSpec* triangle, std::stri
         return fail(std::string(radius.empty() ? "height" : "radius") +
                     " must be 0..1 m (the marker centres above the floor)");
     }
+    // E, F, G on a line, D off it: a world frame needs both (all markers at
+    // 0, or D on the E-G line, would silently leave the reference camera's).
+    const Eigen::Vector3d e = t.markers.row(0), g = t.markers.row(2), d = t.markers.row(3);
+    const auto& nm = t.names;
+    if ((g - e).norm() < kMinTriangleMetres)
+      return fail("degenerate triangle: " + nm[0] + " and " + nm[2] + " coincide");
+    const double off_line = (d - e).cross((g - e).normalized()).norm();
+    if (off_line < kMinTriangleMetres)
+      return fail("degenerate triangle: " + nm[3] + " is on the " + nm[0] + "-" + nm[1] + "-" +
+                  nm[2] + " line (" + std::to_string(off_line * 1000) + " mm off it)");
     *triangle = t;
     return true;
   } catch (const std::exception& e) {
@@ -343,6 +361,9 @@ std::vector<std::string> DatasetInputPaths(const std::string& dir) {
 
 bool WriteDataset(const std::string& dir, const Dataset& dataset, std::string* error) {
   if (!MakeDirs(dir + "/cameras", error)) return false;
+  // Every file to its temporary first, the renames last: a full disk leaves
+  // an existing dataset as it was (joins the caller's scope, if any).
+  DeferredRenames whole;
   for (size_t i = 0; i < dataset.cameras.size(); ++i) {
     if (!WriteCameraFile(dir + "/cameras/cam" + std::to_string(i) + ".yaml", dataset.cameras[i],
                          error))
@@ -356,7 +377,7 @@ bool WriteDataset(const std::string& dir, const Dataset& dataset, std::string* e
   }
   if (!dataset.points.empty() && !WritePointsCsv(dir + "/points.csv", dataset.points, error))
     return false;
-  return true;
+  return whole.Publish(error);
 }
 
 }  // namespace vsn
