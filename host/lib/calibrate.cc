@@ -772,7 +772,9 @@ void CheckInputs(const Dataset& ds, const std::vector<PairCalibration>& pairs,
           poses.push_back(s.cam_from_ref[s.obs[i].camera]);
           uv.push_back(s.obs[i].uv);
         }
-        ok = cams.size() >= 2 && TriangulatePoint(cams, poses, uv, &X[k], 2);
+        // three views at least: two can bend a frame to a wrong relative
+        // pose (a 2-camera network is not checked)
+        ok = cams.size() >= 3 && TriangulatePoint(cams, poses, uv, &X[k], 2);
       }
       const double bc = ok ? (X[2] - X[1]).norm() : 0;
       if (ok && bc > 0) ratios.push_back((X[1] - X[0]).norm() / bc);

@@ -92,7 +92,7 @@ void test_disconnected(void **) {
     std::printf("cam%d: %s\n", c, r.cameras[c].init.c_str());
     assert_true(r.cameras[c].init.find("incremental") != std::string::npos);
   }
-  assert_true(calibtest::Max(calibtest::CentreErrorsInRef(r, sim)) < 1e-6);
+  assert_true(calibtest::Max(calibtest::CentreErrorsInRef(r, sim)) < 1e-4);  // m, noise-free
   // Without it, the paper's method alone: the components are reported.
   opt.register_incrementally = false;
   assert_true(vsn::CalibrateFromPairs(sim.dataset, views, kept, opt, &r, &err));

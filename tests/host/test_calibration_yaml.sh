@@ -47,7 +47,7 @@ $ED "$TRUTH/cameras.yaml" "$T/c1.yaml" matrix cam0 R i "1, 0, 0, 0, 1, 0, 0, 0, 
 $ED "$T/c1.yaml" "$T/c2.yaml" matrix cam0 t i "3, 2, 2"
 t1=$(sed -n '/^cam1:/,/^cam2:/p' "$TRUTH/cameras.yaml" | sed -n '/   t:/,/]/p' | tr -d '\n' | sed 's/.*\[\(.*\)\].*/\1/')
 $ED "$T/c2.yaml" "$T/c3.yaml" matrix cam1 t f "$t1"
-mkdir -p "$T/truth2" && cp "$TRUTH"/* "$T/truth2/" && cp "$T/c3.yaml" "$T/truth2/cameras.yaml"
+mkdir -p "$T/truth2" && cp -r "$TRUTH"/* "$T/truth2/" && cp "$T/c3.yaml" "$T/truth2/cameras.yaml"
 "$BIN/vsncal" evaluate "$CAL" "$T/truth2" >"$T/conv.out" 2>&1
 rc=$?
 echo "# $(grep -E '^cam[01] ' "$T/conv.out" | tr -s ' ' | tr '\n' ';')"
