@@ -72,10 +72,37 @@ class BlobIndex {
 };
 
 // One camera's full view of the wand in a frame.
-struct View {
-  int camera;
-  std::vector<Eigen::Vector2d> uv;  // per marker
-};
+// One camera's full view of the wand in a frame: uv per marker (the
+// registration's view type, so both stages group the views once).
+using View = RegistrationView;
+
+// The full views of every frame, grouped by frame: cameras 0..m-1 that see
+// every marker; frames with no such view are left out.
+std::vector<std::pair<int64_t, std::vector<View>>> GroupFullViews(
+    const WandObservations& full_views, int m, int nm) {
+  std::vector<std::pair<int64_t, std::vector<View>>> frames;
+  const auto& obs = full_views.obs;
+  for (size_t i = 0; i < obs.size();) {
+    const int64_t f = obs[i].frame;
+    std::vector<View> views;
+    while (i < obs.size() && obs[i].frame == f) {
+      const int c = obs[i].camera;
+      View v{c, std::vector<Eigen::Vector2d>(nm)};
+      std::vector<char> seen(nm, 0);
+      while (i < obs.size() && obs[i].frame == f && obs[i].camera == c) {
+        if (obs[i].marker >= 0 && obs[i].marker < nm) {
+          v.uv[obs[i].marker] = obs[i].uv;
+          seen[obs[i].marker] = 1;
+        }
+        ++i;
+      }
+      if (c >= 0 && c < m && std::all_of(seen.begin(), seen.end(), [](char s) { return s != 0; }))
+        views.push_back(std::move(v));
+    }
+    if (!views.empty()) frames.emplace_back(f, std::move(views));
+  }
+  return frames;
+}
 
 // Per-coordinate sigma from the median squared 2-D error (chi-square with 2
 // degrees of freedom: median = 2 ln 2 sigma^2), robust to outliers.
@@ -547,25 +574,12 @@ std::vector<RegistrationItem> RegistrationItems(const WandObservations& full_vie
                                                 const std::vector<UnpairedObservation>& points,
                                                 int m, int nm) {
   std::vector<RegistrationItem> items;
-  const auto& obs = full_views.obs;
-  for (size_t i = 0; i < obs.size();) {
-    const int64_t f = obs[i].frame;
+  for (auto& [f, views] : GroupFullViews(full_views, m, nm)) {
+    (void)f;
+    if (views.size() < 2) continue;
     RegistrationItem item;
-    while (i < obs.size() && obs[i].frame == f) {
-      const int c = obs[i].camera;
-      RegistrationView v{c, std::vector<Eigen::Vector2d>(nm)};
-      std::vector<char> seen(nm, 0);
-      while (i < obs.size() && obs[i].frame == f && obs[i].camera == c) {
-        if (obs[i].marker >= 0 && obs[i].marker < nm) {
-          v.uv[obs[i].marker] = obs[i].uv;
-          seen[obs[i].marker] = 1;
-        }
-        ++i;
-      }
-      if (c >= 0 && c < m && std::all_of(seen.begin(), seen.end(), [](char s) { return s; }))
-        item.views.push_back(std::move(v));
-    }
-    if (item.views.size() >= 2) items.push_back(std::move(item));
+    item.views = std::move(views);
+    items.push_back(std::move(item));
   }
   for (size_t i = 0; i < points.size();) {
     RegistrationItem item;
@@ -946,32 +960,14 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
       st.camera_active[c] = 1;
     }
   }
-  // Full views grouped by frame.
+  // Full views of the cameras with a pose, grouped by frame; frames seen
+  // whole by one camera wait for the one-view placement.
   std::vector<std::pair<int64_t, std::vector<View>>> frames;
-  {
-    const auto& obs = full_views.obs;
-    size_t i = 0;
-    while (i < obs.size()) {
-      const int64_t f = obs[i].frame;
-      std::vector<View> views;
-      while (i < obs.size() && obs[i].frame == f) {
-        const int c = obs[i].camera;
-        View v{c, std::vector<Eigen::Vector2d>(nm)};
-        std::vector<char> seen(nm, 0);
-        while (i < obs.size() && obs[i].frame == f && obs[i].camera == c) {
-          if (obs[i].marker >= 0 && obs[i].marker < nm) {
-            v.uv[obs[i].marker] = obs[i].uv;
-            seen[obs[i].marker] = 1;
-          }
-          ++i;
-        }
-        if (c >= 0 && c < m && st.camera_active[c] &&
-            std::all_of(seen.begin(), seen.end(), [](char s) { return s != 0; }))
-          views.push_back(std::move(v));
-      }
-      // Frames seen whole by one camera wait for the one-view placement.
-      if (!views.empty()) frames.emplace_back(f, std::move(views));
-    }
+  for (auto& [f, views] : GroupFullViews(full_views, m, nm)) {
+    views.erase(std::remove_if(views.begin(), views.end(),
+                               [&](const View& v) { return !st.camera_active[v.camera]; }),
+                views.end());
+    if (!views.empty()) frames.emplace_back(f, std::move(views));
   }
   std::vector<char> frame_init(frames.size(), 0);
   st.frames.resize(frames.size());
