@@ -11,7 +11,9 @@
 
 #include "host/lib/metrics.h"
 #include "host/lib/pair_init.h"
+#include "host/lib/frame_fit.h"
 #include "host/lib/registration.h"
+#include "host/lib/standardized_residuals.h"
 #if __has_include("host/lib/pairwise.h")
 #include "host/lib/pairwise.h"
 #define VSN_HAVE_PAIRWISE 1
@@ -102,15 +104,6 @@ std::vector<std::pair<int64_t, std::vector<View>>> GroupFullViews(
     if (!views.empty()) frames.emplace_back(f, std::move(views));
   }
   return frames;
-}
-
-// Per-coordinate sigma from the median squared 2-D error (chi-square with 2
-// degrees of freedom: median = 2 ln 2 sigma^2), robust to outliers.
-double RobustSigma(std::vector<double> d2) {
-  if (d2.empty()) return 0;
-  const size_t mid = d2.size() / 2;
-  std::nth_element(d2.begin(), d2.begin() + mid, d2.end());
-  return std::sqrt(d2[mid] / (2 * std::log(2.0)));
 }
 
 // Fits a wand frame (point of A, unit direction) to triangulated markers.
@@ -215,11 +208,17 @@ bool InitFrame(const BundleState& st, const std::vector<View>& views, double len
 // A wand frame seen whole by one camera only, placed from that view and the
 // blobs of the other cameras: every blob that triangulates with one of the
 // view's markers (within `gate` px in both) fixes that marker, and the
-// others lie on the view's rays at the wand's distances; the candidate wand
-// with the most blobs of other cameras within the gate wins, when unique
-// (a 2-marker wand seen partly by one other camera is ambiguous: refused).
+// others lie on the view's rays at the wand's distances. Each candidate is
+// a hypothesis of which blob is which marker: its blobs are assigned to the
+// nearest projected markers, the wand fitted to the view and them
+// (frame_fit.h), and the hypothesis with the most blobs and the least error
+// wins, when its error passes a chi-square test at `sigma` and no other
+// labelling fits within 9 sigma^2 of it (a 2-marker wand seen partly by one
+// other camera, markers that project together: ambiguous, refused). The
+// winner's blobs are returned as partial observations in *labels.
 bool InitFrameOneView(const BundleState& st, const View& view, const std::vector<Eigen::Vector2d>*
-                      other_blobs, double gate, WandFrame* frame) {
+                      other_blobs, double gate, double sigma, WandFrame* frame,
+                      std::vector<BundleObservation>* labels) {
   const int nm = static_cast<int>(st.offsets.size());
   const int m = static_cast<int>(st.cameras.size());
   const int c1 = view.camera;
@@ -233,25 +232,8 @@ bool InitFrameOneView(const BundleState& st, const View& view, const std::vector
   }
   struct Candidate {
     WandFrame f;
-    int support;
   };
   std::vector<Candidate> cands;
-  auto support_of = [&](const WandFrame& f) {
-    int n = 0;
-    for (int c = 0; c < m; ++c) {
-      if (c == c1 || !st.camera_active[c] || other_blobs[c].empty()) continue;
-      for (int k = 0; k < nm; ++k) {
-        const auto p = Project(st.cameras[c], st.cam_from_ref[c], f.point + st.offsets[k] * f.dir);
-        if (!p) continue;
-        for (const Eigen::Vector2d& b : other_blobs[c])
-          if ((b - *p).norm() < gate) {
-            ++n;
-            break;
-          }
-      }
-    }
-    return n;
-  };
   for (int c2 = 0; c2 < m; ++c2) {
     if (c2 == c1 || !st.camera_active[c2]) continue;
     for (const Eigen::Vector2d& b : other_blobs[c2]) {
@@ -300,7 +282,7 @@ bool InitFrameOneView(const BundleState& st, const View& view, const std::vector
               double worst = 0;
               for (int l = 0; l < nm; ++l)
                 worst = std::max(worst, (f.point + st.offsets[l] * f.dir - X[l]).norm());
-              if (worst < 0.02 * st.offsets.back()) cands.push_back({f, 0});
+              if (worst < 0.02 * st.offsets.back()) cands.push_back({f});
             }
           }
           int l = 0;
@@ -314,22 +296,94 @@ bool InitFrameOneView(const BundleState& st, const View& view, const std::vector
     }
   }
   if (cands.empty()) return false;
-  for (Candidate& c : cands) c.support = support_of(c.f);
-  std::sort(cands.begin(), cands.end(),
-            [](const Candidate& a, const Candidate& b) { return a.support > b.support; });
-  const Candidate& best = cands[0];
-  if (2 * nm + 2 * best.support <= 5) return false;  // fewer scalars than the frame's parameters
-  const double L = st.offsets.back();
-  for (size_t i = 1; i < cands.size(); ++i) {
-    const Candidate& o = cands[i];
-    const bool same = (o.f.point - best.f.point).norm() < 0.05 * L &&
-                      (o.f.dir - best.f.dir).norm() < 0.05;
-    if (!same && o.support >= best.support) return false;  // ambiguous
+  // Each candidate: its blobs assigned (one per marker, the nearest within
+  // the gate), the wand fitted, assigned again at the fit, fitted again.
+  struct Hypothesis {
+    WandFrame f;
+    std::vector<BundleObservation> obs;  // the view's, then the assigned blobs
+    double cost = HUGE_VAL;
+    int assigned = 0;
+  };
+  auto assign = [&](const WandFrame& f, std::vector<BundleObservation>* obs) {
+    obs->clear();
+    for (int k = 0; k < nm; ++k) obs->push_back({0, c1, k, view.uv[k], false, true});
+    int n = 0;
+    for (int c = 0; c < m; ++c) {
+      if (c == c1 || !st.camera_active[c] || other_blobs[c].empty()) continue;
+      std::vector<int> owner(nm, -1);
+      std::vector<double> dist(nm, gate);
+      for (int k = 0; k < nm; ++k) {
+        const auto p = Project(st.cameras[c], st.cam_from_ref[c], f.point + st.offsets[k] * f.dir);
+        if (!p) continue;
+        for (size_t b = 0; b < other_blobs[c].size(); ++b) {
+          const double d = (other_blobs[c][b] - *p).norm();
+          if (d < dist[k]) {
+            dist[k] = d;
+            owner[k] = static_cast<int>(b);
+          }
+        }
+      }
+      for (int k = 0; k < nm; ++k) {
+        if (owner[k] < 0) continue;
+        bool taken = false;  // a blob nearer to another marker goes there
+        for (int l = 0; l < nm; ++l)
+          if (l != k && owner[l] == owner[k] && dist[l] <= dist[k]) taken = true;
+        if (taken) continue;
+        obs->push_back({0, c, k, other_blobs[c][owner[k]], true, true});
+        ++n;
+      }
+    }
+    return n;
+  };
+  std::vector<Hypothesis> hyps;
+  for (const Candidate& cand : cands) {
+    Hypothesis h;
+    h.f = cand.f;
+    if (assign(h.f, &h.obs) == 0) continue;
+    h.cost = FitFrame(st, h.obs, &h.f);
+    if (!std::isfinite(h.cost)) continue;
+    std::vector<BundleObservation> again;
+    h.assigned = assign(h.f, &again);
+    if (h.assigned == 0) continue;
+    if (again.size() != h.obs.size() ||
+        !std::equal(again.begin(), again.end(), h.obs.begin(), [](const auto& a, const auto& b) {
+          return a.camera == b.camera && a.marker == b.marker && a.uv == b.uv;
+        })) {
+      h.obs = std::move(again);
+      h.cost = FitFrame(st, h.obs, &h.f);
+      if (!std::isfinite(h.cost)) continue;
+    }
+    hyps.push_back(std::move(h));
+  }
+  if (hyps.empty()) return false;
+  std::sort(hyps.begin(), hyps.end(), [](const Hypothesis& a, const Hypothesis& b) {
+    return a.assigned != b.assigned ? a.assigned > b.assigned : a.cost < b.cost;
+  });
+  const Hypothesis& best = hyps[0];
+  const int scalars = 2 * static_cast<int>(best.obs.size());
+  if (scalars <= 5) return false;  // no more scalars than the frame's parameters
+  // chi-square test of the fit (dof = scalars - 5; about the 0.999 quantile)
+  const double s2 = std::max(sigma, 0.05) * std::max(sigma, 0.05);
+  const double dof = scalars - 5;
+  if (best.cost > s2 * (dof + 4.4 * std::sqrt(2 * dof) + 6)) return false;
+  auto same_labels = [](const Hypothesis& a, const Hypothesis& b) {
+    if (a.obs.size() != b.obs.size()) return false;
+    for (size_t i = 0; i < a.obs.size(); ++i)
+      if (a.obs[i].camera != b.obs[i].camera || a.obs[i].marker != b.obs[i].marker ||
+          a.obs[i].uv != b.obs[i].uv)
+        return false;
+    return true;
+  };
+  for (size_t i = 1; i < hyps.size(); ++i) {
+    const Hypothesis& o = hyps[i];
+    if (o.assigned < best.assigned) break;
+    if (!same_labels(o, best) && o.cost < best.cost + 9 * s2) return false;  // ambiguous
   }
   const int64_t id = frame->frame;
   *frame = best.f;
   frame->frame = id;
   frame->active = true;
+  labels->assign(best.obs.begin() + nm, best.obs.end());
   return true;
 }
 
@@ -393,19 +447,15 @@ void ResolveTwoMarkerLabels(const BundleState& st, std::vector<View>* views) {
 // Classifies every observation as inlier/outlier by its current 2-D error;
 // returns the per-coordinate sigma estimated from the inliers' median.
 double RejectOutliers(const CalibrateOptions& opt, BundleState* st) {
-  std::vector<double> d2(st->obs.size(), -1);
-  std::vector<double> active;
+  // residuals standardised by their leverage (standardized_residuals.h):
+  // the scale and the gate hold for points seen twice and wands seen 8 times
+  const std::vector<StandardizedResidual> z = StandardizeResiduals(*st);
+  const double sigma = RobustSigmaOf(z);
+  const double thr = std::max(opt.outlier_sigmas * sigma, opt.outlier_floor_px);
   for (size_t i = 0; i < st->obs.size(); ++i) {
     const BundleObservation& o = st->obs[i];
     if (!st->camera_active[o.camera] || !st->frames[o.frame_index].active) continue;
-    const auto p = Predict(*st, o);
-    d2[i] = p ? (*p - o.uv).squaredNorm() : 1e30;
-    active.push_back(d2[i]);
-  }
-  const double sigma = RobustSigma(active);
-  const double thr = std::max(opt.outlier_sigmas * sigma, opt.outlier_floor_px);
-  for (size_t i = 0; i < st->obs.size(); ++i) {
-    if (d2[i] >= 0) st->obs[i].inlier = d2[i] < thr * thr;
+    st->obs[i].inlier = z[i].valid && z[i].d2 < thr * thr;
   }
   return sigma;
 }
@@ -452,11 +502,19 @@ int LabelPartialViews(const BlobIndex& blobs, const std::vector<std::vector<char
   const int nm = static_cast<int>(st->offsets.size());
   const int m = static_cast<int>(st->cameras.size());
   int added = 0;
+  // (frame, camera) pairs labelled before are left as they are
+  std::vector<std::vector<char>> done(st->frames.size());
+  for (const BundleObservation& o : st->obs) {
+    if (!o.partial) continue;
+    if (done[o.frame_index].empty()) done[o.frame_index].assign(m, 0);
+    done[o.frame_index][o.camera] = 1;
+  }
   std::vector<BundleObservation> extra;
   for (size_t f = 0; f < st->frames.size(); ++f) {
     if (!st->frames[f].active || st->frames[f].is_point) continue;
     for (int c = 0; c < m; ++c) {
       if (!st->camera_active[c] || has_full[f][c]) continue;
+      if (!done[f].empty() && done[f][c]) continue;
       const auto [b, e] = blobs.Find(st->frames[f].frame, c);
       if (b == e) continue;
       std::vector<Eigen::Vector2d> proj(nm);
@@ -595,15 +653,7 @@ std::vector<RegistrationItem> RegistrationItems(const WandObservations& full_vie
 
 // Per-coordinate sigma of the residuals at the start (robust), for the
 // first robust pass's loss scale.
-double InitialSigma(const BundleState& st) {
-  std::vector<double> d2;
-  for (const BundleObservation& o : st.obs) {
-    if (!st.Used(o)) continue;
-    const auto p = Predict(st, o);
-    if (p) d2.push_back((*p - o.uv).squaredNorm());
-  }
-  return RobustSigma(d2);
-}
+double InitialSigma(const BundleState& st) { return RobustSigmaOf(StandardizeResiduals(st)); }
 
 // Cameras that have an initial pose (or none) but are out of the problem:
 // registered again by resection on what the active cameras triangulate
@@ -717,19 +767,37 @@ void CheckInputs(const Dataset& ds, const std::vector<PairCalibration>& pairs,
   // Pairwise RMS per camera against the median over all pairs.
   std::vector<double> all;
   std::vector<std::vector<double>> per(m);
+  std::vector<int> partner(m, -1);  // the partner of its best pair
+  std::vector<double> best_rms(m, HUGE_VAL);
   for (const PairCalibration& p : pairs) {
     if (!p.ok || p.cam_a < 0 || p.cam_b < 0 || p.cam_a >= m || p.cam_b >= m) continue;
     all.push_back(p.rms_px);
     per[p.cam_a].push_back(p.rms_px);
     per[p.cam_b].push_back(p.rms_px);
+    for (const auto& [c, o] : {std::pair{p.cam_a, p.cam_b}, std::pair{p.cam_b, p.cam_a}})
+      if (p.rms_px < best_rms[c]) {
+        best_rms[c] = p.rms_px;
+        partner[c] = o;
+      }
   }
   const double med_pair = Median(all);
   char buf[320];
   for (int c = 0; c < m && med_pair > 0; ++c) {
-    if (per[c].size() < 2) continue;
+    if (per[c].empty()) continue;
     const double lo = *std::min_element(per[c].begin(), per[c].end());
     const double hi = *std::max_element(per[c].begin(), per[c].end());
-    if (lo > 3 * med_pair && lo > 0.5) {
+    if (lo > 1.8 * med_pair && lo > 0.5 && (per[c].size() < 2 || lo <= 3 * med_pair)) {
+      // Pairs well above the others but not a wrong file: few, far or
+      // degenerate common frames; the pose chained from them may be a wrong
+      // solution that the bundle adjustment cannot leave.
+      std::snprintf(buf, sizeof buf,
+                    "its pairwise fits are at %.2f-%.2f px against a median of %.2f: its pose may "
+                    "be a wrong solution; wave nearer to cam%d and cam%d where both see the wand",
+                    lo, hi, med_pair, c, partner[c]);
+      R->verdict[c] = "warn";
+      R->next_step[c] = buf;
+    }
+    if (per[c].size() >= 2 && lo > 3 * med_pair && lo > 0.5) {
       std::snprintf(buf, sizeof buf,
                     "pairwise RMS %.2f-%.2f px against a median of %.2f: check "
                     "cameras/cam%d.yaml (a mistyped focal length or another camera's file)",
@@ -751,7 +819,7 @@ void CheckInputs(const Dataset& ds, const std::vector<PairCalibration>& pairs,
       if (R->next_step[c].empty()) R->next_step[c] = cc.reason;
       continue;
     }
-    if (R->verdict[c] == "fail" || med_rms <= 0 || rms.size() < 3) continue;
+    if (R->verdict[c] != "pass" || med_rms <= 0 || rms.size() < 3) continue;
     // Relative to the noise: 25 % above the median RMS and significant for
     // the camera's count (chi-square, z > 5), or 80 % above: fail.
     const double k = cc.rms_px / med_rms;
@@ -1056,6 +1124,9 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   auto reinit_frames = [&](const std::vector<char>& held) {
     const double gate = std::max(opt.partial_gate_px, opt.partial_gate_sigmas * sigma);
     std::vector<std::vector<Eigen::Vector2d>> others(m);
+    std::vector<char> has_partial(st.frames.size(), 0);
+    for (const BundleObservation& o : st.obs)
+      if (o.partial) has_partial[o.frame_index] = 1;
     for (size_t i = 0; i < frames.size(); ++i) {
       if (frame_init[i] && !held[i] && st.frames[i].active) continue;
       std::vector<View> views;
@@ -1080,13 +1151,29 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
           const auto [b, e] = blob_index.Find(frames[i].first, c);
           for (size_t k = b; k < e; ++k) others[c].push_back(blob_index[k].uv);
         }
-        frame_init[i] = InitFrameOneView(st, views[0], others.data(), gate, &st.frames[i]);
+        std::vector<BundleObservation> labels;
+        frame_init[i] = InitFrameOneView(st, views[0], others.data(), gate, sigma,
+                                         &st.frames[i], &labels);
+        if (frame_init[i]) {
+          // the blobs the hypothesis test labelled, unless labelled before
+          for (BundleObservation& o : labels) {
+            o.frame_index = static_cast<int>(i);
+            if (!has_partial[i]) st.obs.push_back(o);
+          }
+        }
       } else {
         frame_init[i] = 0;
       }
       st.frames[i].active = frame_init[i];
     }
     init_points(std::max(3.0 * opt.outlier_sigmas * sigma, 3 * opt.outlier_floor_px));
+    // the blobs of cameras that see these frames in part
+    if (opt.use_partial) {
+      const int added = LabelPartialViews(blob_index, has_full, gate, &st);
+      if (opt.verbose)
+        std::fprintf(stderr, "calibrate: %d partial observations labelled (gate %.2f px)\n",
+                     added, gate);
+    }
   };
   for (int pass = 0; pass < std::max(1, opt.robust_passes); ++pass) {
     UpdateActivity(opt, &st);
@@ -1120,14 +1207,6 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     sigma = RejectOutliers(opt, &st);
     if (pass == 0) reinit_frames(held);
     sigma = RejectOutliers(opt, &st);
-    if (pass == 0 && opt.use_partial) {
-      const double gate = std::max(opt.partial_gate_px, opt.partial_gate_sigmas * sigma);
-      const int added = LabelPartialViews(blob_index, has_full, gate, &st);
-      if (opt.verbose)
-        std::fprintf(stderr, "calibrate: %d partial observations labelled (gate %.2f px)\n",
-                     added, gate);
-      sigma = RejectOutliers(opt, &st);
-    }
     char name[32];
     std::snprintf(name, sizeof(name), "robust BA pass %d", pass + 1);
     timer.Done(name);

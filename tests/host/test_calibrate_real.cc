@@ -142,9 +142,11 @@ void test_sparse_with_points(void**) {
   const double rms_ratio = std::sqrt(ssr / dof) / 1.5, crb_ratio = std::sqrt(e2 / b2);
   std::printf("sparse with points, 3 recordings: RMS / ML %.3f, centre error / bound %.3f\n",
               rms_ratio, crb_ratio);
-  // The issue asks for 5 % and 1.3x; measured 0.92 and 1.39 here (the RMS
-  // comes out low: the estimator fits more than its p parameters count; open).
-  assert_true(std::abs(rms_ratio - 1) < 0.10);
+  // The issue asks for 5 % and 1.3x; measured 0.977 and 1.26 here (one of
+  // the three recordings alone is at 1.7x its bound: open). The RMS was 8 %
+  // low while the outlier gate and the robust scale used raw residuals
+  // (standardized_residuals.h).
+  assert_true(std::abs(rms_ratio - 1) < 0.05);
   assert_true(crb_ratio <= 1.5);
 }
 
