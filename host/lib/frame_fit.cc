@@ -41,11 +41,10 @@ int FrameResiduals(const BundleState& state, const WandFrame& frame,
     (*errors)[j] = obs[j].uv - *pred;
     bool good = true;
     for (int k = 0; k < p && good; ++k) {
-      const double h = 1e-6 * (k < 3 ? scale : 1.0);
+      const double h = 1e-7 * (k < 3 ? scale : 1.0);
       const auto plus = predict(PerturbFrame(frame, k, h), obs[j]);
-      const auto minus = predict(PerturbFrame(frame, k, -h), obs[j]);
-      good = plus && minus;
-      if (good) (*jacobians)[j].col(k) = (*plus - *minus) / (2 * h);
+      good = plus.has_value();
+      if (good) (*jacobians)[j].col(k) = (*plus - *pred) / h;
     }
     (*ok)[j] = good;
     n += good ? 1 : 0;
@@ -71,18 +70,19 @@ double FitFrame(const BundleState& state, const std::vector<BundleObservation>& 
   if (!std::isfinite(cost)) return inf;
   double lambda = 1e-6;
   for (int it = 0; it < iterations; ++it) {
-    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(p, p);
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(p);
+    // fixed size: a point's unused columns are zero, their diagonal 1
+    Eigen::Matrix<double, 5, 5> N = Eigen::Matrix<double, 5, 5>::Zero();
+    Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
     for (size_t j = 0; j < obs.size(); ++j) {
-      const Eigen::MatrixXd Jj = J[j].leftCols(p);
-      N += Jj.transpose() * Jj;
-      g += Jj.transpose() * e[j];
+      N += J[j].transpose() * J[j];
+      g += J[j].transpose() * e[j];
     }
+    for (int k = p; k < 5; ++k) N(k, k) = 1;
     bool improved = false;
     for (int tries = 0; tries < 5 && !improved; ++tries) {
-      Eigen::MatrixXd A = N;
+      Eigen::Matrix<double, 5, 5> A = N;
       A.diagonal() *= 1 + lambda;
-      const Eigen::VectorXd step = A.ldlt().solve(g);
+      const Eigen::Matrix<double, 5, 1> step = A.ldlt().solve(g);
       if (!step.allFinite()) return inf;
       WandFrame f = *frame;
       for (int k = 0; k < 3; ++k) f.point[k] += step[k];

@@ -19,7 +19,7 @@ int FrameParameterCount(const WandFrame& frame);
 WandFrame PerturbFrame(const WandFrame& frame, int k, double h);
 
 // The observations' 2-D errors (uv minus prediction) and their Jacobian
-// with respect to the frame's parameters (central differences; columns
+// with respect to the frame's parameters (forward differences; columns
 // beyond FrameParameterCount are zero), for observations of `frame` (their
 // frame_index is ignored); (*ok)[j] = 0 where one does not project. Returns
 // how many do.

@@ -27,18 +27,40 @@ std::vector<StandardizedResidual> StandardizeResiduals(const BundleState& state)
     const std::vector<int>& idx = by_frame[f];
     if (idx.empty()) continue;
     const int p = FrameParameterCount(state.frames[f]);
+    // A block with many observations: every one carries about the average
+    // leverage p / (its scalars), and the exact value is not worth 5
+    // projections per observation (wands seen by many cameras).
+    int used = 0;
+    for (int i : idx) used += state.obs[i].inlier ? 1 : 0;
+    if (used >= 2 * p) {
+      const double keep = 1.0 - double(p) / (2 * used);
+      for (int i : idx) {
+        const auto pred = Predict(state, state.obs[i]);
+        if (!pred) continue;
+        StandardizedResidual& s = out[i];
+        s.valid = true;
+        const Eigen::Vector2d r = state.obs[i].uv - *pred;
+        const double scale = 1 / std::sqrt(state.obs[i].inlier ? keep : 2.0 - keep);
+        s.dof = 2;
+        s.z[0] = r.x() * scale;
+        s.z[1] = r.y() * scale;
+        s.d2 = s.z[0] * s.z[0] + s.z[1] * s.z[1];
+      }
+      continue;
+    }
     fobs.clear();
     for (int i : idx) fobs.push_back(state.obs[i]);
     FrameResiduals(state, state.frames[f], fobs, &res, &jac, &ok);
-    // information of the block from its used observations
+    // information of the block from its used observations (a point's
+    // unused columns padded with a unit diagonal: fixed-size algebra)
     Eigen::Matrix<double, 5, 5> N = Eigen::Matrix<double, 5, 5>::Zero();
     for (size_t j = 0; j < idx.size(); ++j)
       if (ok[j] && state.obs[idx[j]].inlier) N += jac[j].transpose() * jac[j];
-    const Eigen::MatrixXd Nb = N.topLeftCorner(p, p);
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Nb);
+    for (int k = p; k < 5; ++k) N(k, k) = 1;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> es(N);
     const double top = es.eigenvalues().maxCoeff();
     const bool invertible = top > 0 && es.eigenvalues().minCoeff() > 1e-12 * top;
-    Eigen::MatrixXd Ninv = Eigen::MatrixXd::Zero(p, p);
+    Eigen::Matrix<double, 5, 5> Ninv = Eigen::Matrix<double, 5, 5>::Zero();
     if (invertible)
       Ninv = es.eigenvectors() * es.eigenvalues().cwiseInverse().asDiagonal() *
              es.eigenvectors().transpose();
@@ -46,8 +68,7 @@ std::vector<StandardizedResidual> StandardizeResiduals(const BundleState& state)
       if (!ok[j]) continue;
       StandardizedResidual& s = out[idx[j]];
       s.valid = true;
-      const Eigen::MatrixXd Jb = jac[j].leftCols(p);
-      const Eigen::Matrix2d H = Jb * Ninv * Jb.transpose();
+      const Eigen::Matrix2d H = jac[j] * Ninv * jac[j].transpose();
       // used: residual covariance I - H; not used: prediction error I + H
       const Eigen::Matrix2d V =
           state.obs[idx[j]].inlier ? Eigen::Matrix2d(Eigen::Matrix2d::Identity() - H)

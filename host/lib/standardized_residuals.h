@@ -14,7 +14,9 @@
 // point's 3) over that block's used observations; the cameras' share of the
 // leverage (6 parameters against hundreds of observations) is neglected.
 // An observation that is not used (an outlier so far) is compared with its
-// prediction's variance sigma^2 (I + J_i N^-1 J_i^T) instead.
+// prediction's variance sigma^2 (I + J_i N^-1 J_i^T) instead. A block with
+// at least twice as many used observations as parameters takes the average
+// leverage p / (2 n) for each (cheap: no Jacobian).
 #pragma once
 
 #include <vector>
