@@ -111,8 +111,10 @@ bool ParseXypts(const std::string& text, const std::string& path, int cameras_wi
     std::vector<std::string> cells = SplitOn(line, ',');
     if (cells.size() > kMaxColumns)
       return fail("more than " + std::to_string(kMaxColumns) + " columns");
-    // One trailing comma (some writers end every row with one).
-    if (cells.size() > 1 && cells.back().empty()) cells.pop_back();
+    // One trailing comma (some writers end every row with one): the header's,
+    // or a row's one cell more than the header's.
+    const bool trailing = cells.size() > 1 && cells.back().empty();
+    if (trailing && (first || cells.size() == columns + 1)) cells.pop_back();
     if (first) {
       first = false;
       const bool header = cells[0].size() >= 2 && (cells[0][0] == 'p' || cells[0][0] == 'P') &&
