@@ -4,6 +4,11 @@
 #
 #   tools/deps.sh          host packages and the arm64 cross toolchain
 #   VSN_NO_CROSS=1 tools/deps.sh   skip the arm64 cross-build packages
+#   VSN_NO_VENV=1 tools/deps.sh    skip the Python venv of the interop tests
+# The venv (build/venv, from PyPI: aniposelib for the anipose round trip of
+# tests/host/test_interop_cli.sh, PyYAML and toml to parse the exported files)
+# is made once; a failed pip install is reported, not fatal: that test then
+# skips its aniposelib part and says why.
 set -euo pipefail
 
 HOST_PKGS=(
@@ -16,6 +21,7 @@ HOST_PKGS=(
   clang libclang-rt-14-dev clang-format cppcheck
   iproute2 procps
   chromium
+  python3-venv
 )
 CROSS_PKGS=(
   gcc-aarch64-linux-gnu qemu-user-static libc6-dev-arm64-cross
@@ -26,6 +32,24 @@ CROSS_PKGS=(
 # arm64 liblcm is unpacked from Debian's own .deb into a private sysroot
 # instead; the headers are the host's (they are architecture-independent).
 ARM64_SYSROOT=${VSN_ARM64_SYSROOT:-/opt/vsncal/sysroot-arm64}
+
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+VENV=${VSN_VENV:-$ROOT/build/venv}
+VENV_PKGS="aniposelib==0.8.0 toml pyyaml"
+# Makes the venv unless it already holds VENV_PKGS (its stamp file says so).
+make_venv() {
+  [ -n "${VSN_NO_VENV:-}" ] && return 0
+  [ -f "$VENV/.vsn-packages" ] && [ "$(cat "$VENV/.vsn-packages")" = "$VENV_PKGS" ] && return 0
+  echo "deps: python venv $VENV: $VENV_PKGS"
+  rm -rf "$VENV"
+  mkdir -p "$(dirname "$VENV")"
+  if /usr/bin/python3 -m venv "$VENV" && "$VENV/bin/pip" install -q $VENV_PKGS; then
+    echo "$VENV_PKGS" >"$VENV/.vsn-packages"
+  else
+    echo "deps: WARNING: the python venv could not be made (pip install $VENV_PKGS failed);" \
+      "the interop test skips its aniposelib round trip" >&2
+  fi
+}
 
 NATIVE=$(dpkg --print-architecture)
 # Prints each named package that is not installed. A plain name must be
@@ -59,6 +83,7 @@ fi
 
 if [ -z "$todo" ] && [ -z "$cross_todo" ] && [ -z "$need_sysroot" ]; then
   echo "deps: all packages present"
+  make_venv
   exit 0
 fi
 
@@ -84,4 +109,5 @@ if [ -n "$need_sysroot" ]; then
   $SUDO rm -rf "$ARM64_SYSROOT"
   $SUDO mv "$ARM64_SYSROOT.tmp" "$ARM64_SYSROOT"
 fi
+make_venv
 echo "deps: done"
