@@ -124,8 +124,7 @@ int RunExport(int argc, char** argv) {
 }
 
 const bool kRegistered = RegisterCommand(
-    {"export", "calibration.yaml -> DLT, anipose, Pose2Sim, ROS, OpenCV stereo files",
-     &RunExport});
+    {"export", "calibration.yaml -> DLT, anipose, Pose2Sim, ROS, OpenCV stereo files", &RunExport});
 
 }  // namespace
 }  // namespace vsn

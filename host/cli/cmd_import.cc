@@ -137,7 +137,8 @@ int RunImport(int argc, char** argv) {
     std::vector<std::string> left = {"triangle.csv", "triangle.yaml"};
     if (dataset.points.empty()) left.push_back("points.csv");
     for (const auto& n : left) std::remove((out_dir + "/" + n).c_str());
-    for (size_t k = dataset.cameras.size(); FileExists(out_dir + "/cameras/cam" + std::to_string(k) + ".yaml"); ++k)
+    for (size_t k = dataset.cameras.size();
+         FileExists(out_dir + "/cameras/cam" + std::to_string(k) + ".yaml"); ++k)
       std::remove((out_dir + "/cameras/cam" + std::to_string(k) + ".yaml").c_str());
   }
   if (!quiet)
@@ -145,8 +146,7 @@ int RunImport(int argc, char** argv) {
         "wrote %s: %zu cameras, %d frames, %d wand blobs (%d camera-frames with both ends), "
         "%d background points (%d observations; %d seen by one camera left out)\n",
         out_dir.c_str(), dataset.cameras.size(), summary.frames, summary.wand_blobs,
-        summary.full_views, summary.points, summary.point_observations,
-        summary.single_view_points);
+        summary.full_views, summary.points, summary.point_observations, summary.single_view_points);
   return 0;
 }
 

@@ -21,7 +21,9 @@ std::optional<ExportFormat> ExportFormatFromName(const std::string& name) {
   return std::nullopt;
 }
 
-const char* ExportFormatNames() { return "dlt, anipose, pose2sim, ros, opencv-stereo"; }
+const char* ExportFormatNames() {
+  return "dlt, anipose, pose2sim, ros, opencv-stereo";
+}
 
 bool DltCoefficients(const Camera& camera, const Rigid3d& cam_from_world, double units_per_metre,
                      DltdvOrigin origin, Eigen::Matrix<double, 11, 1>* L, std::string* why) {
@@ -106,7 +108,9 @@ std::string YamlList(const std::vector<double>& v) {
   return s + "]";
 }
 
-std::vector<double> Row(const Eigen::Matrix3d& M, int r) { return {M(r, 0), M(r, 1), M(r, 2)}; }
+std::vector<double> Row(const Eigen::Matrix3d& M, int r) {
+  return {M(r, 0), M(r, 1), M(r, 2)};
+}
 
 Eigen::Vector3d Rodrigues(const Eigen::Matrix3d& R) {
   const Eigen::AngleAxisd aa(R);
@@ -187,7 +191,8 @@ std::string TomlCamera(const std::string& key, const std::string& name, const Ca
   s += "distortions = " + TomlArray(dist) + "\n";
   s += "rotation = " + TomlArray({r.x(), r.y(), r.z()}) + "\n";
   s += "translation = " + TomlArray({t.x(), t.y(), t.z()}) + "\n";
-  if (fisheye || always_fisheye_key) s += std::string("fisheye = ") + (fisheye ? "true" : "false") + "\n";
+  if (fisheye || always_fisheye_key)
+    s += std::string("fisheye = ") + (fisheye ? "true" : "false") + "\n";
   return s + "\n";
 }
 
@@ -200,8 +205,9 @@ bool ExportToml(const CalibrationResult& calib, const ExportOptions& o, bool pos
   }
   // aniposelib sorts the table names as strings: pad the numbers alike.
   const int width = static_cast<int>(std::to_string(calib.cameras.size()).size());
-  std::string text = pose2sim ? "# Pose2Sim Calib.toml written by vsncal export (units: see docs/interop.md)\n\n"
-                              : "# aniposelib calibration.toml written by vsncal export\n\n";
+  std::string text =
+      pose2sim ? "# Pose2Sim Calib.toml written by vsncal export (units: see docs/interop.md)\n\n"
+               : "# aniposelib calibration.toml written by vsncal export\n\n";
   for (int i : cams) {
     const Camera& cam = calib.cameras[i].camera;
     char key[32];
@@ -221,8 +227,8 @@ bool ExportToml(const CalibrationResult& calib, const ExportOptions& o, bool pos
 }
 
 std::string RosMatrix(const char* key, int rows, int cols, const std::vector<double>& data) {
-  return std::string(key) + ":\n  rows: " + std::to_string(rows) + "\n  cols: " +
-         std::to_string(cols) + "\n  data: " + YamlList(data) + "\n";
+  return std::string(key) + ":\n  rows: " + std::to_string(rows) +
+         "\n  cols: " + std::to_string(cols) + "\n  data: " + YamlList(data) + "\n";
 }
 
 bool ExportRos(const CalibrationResult& calib, const ExportOptions& o, const std::string& out,
@@ -249,8 +255,9 @@ bool ExportRos(const CalibrationResult& calib, const ExportOptions& o, const std
     std::string s = "image_width: " + std::to_string(cam.width) + "\n";
     s += "image_height: " + std::to_string(cam.height) + "\n";
     s += "camera_name: " + name + "\n";
-    s += RosMatrix("camera_matrix", 3, 3,
-                   {K(0, 0), K(0, 1), K(0, 2), K(1, 0), K(1, 1), K(1, 2), K(2, 0), K(2, 1), K(2, 2)});
+    s += RosMatrix(
+        "camera_matrix", 3, 3,
+        {K(0, 0), K(0, 1), K(0, 2), K(1, 0), K(1, 1), K(1, 2), K(2, 0), K(2, 1), K(2, 2)});
     const std::vector<double> d = Dist(cam);
     s += std::string("distortion_model: ") +
          (cam.model == CameraModelId::kFisheye ? "equidistant" : "plumb_bob") + "\n";
@@ -263,8 +270,9 @@ bool ExportRos(const CalibrationResult& calib, const ExportOptions& o, const std
     const Eigen::Quaterniond q(T.R().transpose());
     tf += "  - header:\n      frame_id: world\n    child_frame_id: " + name +
           "_optical_frame\n    transform:\n      translation: {x: " + Num(centre.x()) +
-          ", y: " + Num(centre.y()) + ", z: " + Num(centre.z()) + "}\n      rotation: {x: " +
-          Num(q.x()) + ", y: " + Num(q.y()) + ", z: " + Num(q.z()) + ", w: " + Num(q.w()) + "}\n";
+          ", y: " + Num(centre.y()) + ", z: " + Num(centre.z()) +
+          "}\n      rotation: {x: " + Num(q.x()) + ", y: " + Num(q.y()) + ", z: " + Num(q.z()) +
+          ", w: " + Num(q.w()) + "}\n";
   }
   if (!AtomicWriteFile(out + "/extrinsics.yaml", tf, error)) return false;
   return whole.Publish(error);
@@ -297,8 +305,8 @@ bool ExportStereo(const CalibrationResult& calib, const ExportOptions& o, const 
              ": cv::stereoCalibrate (and cv::fisheye::stereoCalibrate) take one model";
     return false;
   }
-  const StereoExtrinsics s =
-      StereoFromPoses(c1.camera, c1.cam_from_world, c2.camera, c2.cam_from_world, o.units_per_metre);
+  const StereoExtrinsics s = StereoFromPoses(c1.camera, c1.cam_from_world, c2.camera,
+                                             c2.cam_from_world, o.units_per_metre);
   try {
     cv::FileStorage fs(
         ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);

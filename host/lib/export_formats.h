@@ -31,8 +31,8 @@ const char* ExportFormatNames();
 
 struct ExportOptions {
   ExportFormat format = ExportFormat::kAnipose;
-  int pair_first = -1;   // opencv-stereo: camera 1 (cv::stereoCalibrate's first camera)
-  int pair_second = -1;  // ... and camera 2
+  int pair_first = -1;           // opencv-stereo: camera 1 (cv::stereoCalibrate's first camera)
+  int pair_second = -1;          // ... and camera 2
   double units_per_metre = 1.0;  // lengths written: 1 = metres, 1000 = millimetres
   DltdvOrigin origin = DltdvOrigin::kTopLeft;  // dlt: the pixel convention of the coefficients
   // The calibration's world point (metres) that becomes the exported world's
@@ -68,7 +68,6 @@ StereoExtrinsics StereoFromPoses(const Camera& cam1, const Rigid3d& cam1_from_wo
 // distortion terms, skipped cameras). False with one line naming why;
 // nothing written then.
 bool ExportCalibration(const CalibrationResult& calibration, const ExportOptions& options,
-                       const std::string& out, std::vector<std::string>* notes,
-                       std::string* error);
+                       const std::string& out, std::vector<std::string>* notes, std::string* error);
 
 }  // namespace vsn

@@ -23,9 +23,9 @@ Eigen::Vector2d OpenCVToDltdv(const Eigen::Vector2d& uv, int height, DltdvOrigin
 
 namespace {
 
-constexpr size_t kMaxLine = 1 << 20;      // characters of one line (a wide background file)
-constexpr size_t kMaxColumns = 1 << 18;   // cells of one row
-constexpr int kMaxCameras = 4096;         // as calibration.yaml
+constexpr size_t kMaxLine = 1 << 20;     // characters of one line (a wide background file)
+constexpr size_t kMaxColumns = 1 << 18;  // cells of one row
+constexpr int kMaxCameras = 4096;        // as calibration.yaml
 
 std::string Trim(const std::string& s) {
   const size_t a = s.find_first_not_of(" \t\r\"'");
@@ -150,9 +150,8 @@ bool ParseXypts(const std::string& text, const std::string& path, int cameras_wi
       if (cameras_without_header <= 0)
         return fail("no header (pt1_cam1_X,pt1_cam1_Y,...) and no camera count to go by");
       if (cells.size() % (2 * static_cast<size_t>(cameras_without_header)) != 0)
-        return fail("no header, and " + std::to_string(cells.size()) +
-                    " columns are not 2 x " + std::to_string(cameras_without_header) +
-                    " cameras x a number of points");
+        return fail("no header, and " + std::to_string(cells.size()) + " columns are not 2 x " +
+                    std::to_string(cameras_without_header) + " cameras x a number of points");
       t.num_cameras = cameras_without_header;
       t.num_points = static_cast<int>(cells.size() / (2 * cameras_without_header));
       columns = cells.size();
@@ -256,8 +255,7 @@ bool ParseEasyWandProfile(const std::string& text, const std::string& path, Dltd
     if (!seen_at[i]) {
       if (error)
         *error = path + ":" + std::to_string(line_no) + ": camera " + std::to_string(i + 1) +
-                 " is missing (cameras must be numbered 1.." + std::to_string(seen_at.size()) +
-                 ")";
+                 " is missing (cameras must be numbered 1.." + std::to_string(seen_at.size()) + ")";
       return false;
     }
   *cameras = std::move(out);
@@ -269,8 +267,7 @@ namespace {
 
 // The table's cameras against the profile's.
 bool CheckCameraCount(const XyptsTable& t, const std::string& path, size_t profile_cameras,
-                      const std::string& profile_path, int profile_last_line,
-                      std::string* error) {
+                      const std::string& profile_path, int profile_last_line, std::string* error) {
   if (static_cast<size_t>(t.num_cameras) > profile_cameras) {
     if (error)
       *error = profile_path + ":" + std::to_string(profile_last_line) + ": " +
@@ -289,16 +286,15 @@ bool CheckCameraCount(const XyptsTable& t, const std::string& path, size_t profi
 }
 
 // Converts one cell pair to an OpenCV pixel and checks it is in the image.
-bool ToPixel(const XyptsTable& t, size_t row, int p, int c, const Camera& cam,
-             DltdvOrigin origin, const std::string& path, Eigen::Vector2d* uv,
-             std::string* error) {
+bool ToPixel(const XyptsTable& t, size_t row, int p, int c, const Camera& cam, DltdvOrigin origin,
+             const std::string& path, Eigen::Vector2d* uv, std::string* error) {
   const Eigen::Vector2d xy(t.Get(row, p, c, 0), t.Get(row, p, c, 1));
   *uv = DltdvToOpenCV(xy, cam.height, origin);
   if (cam.InImage(*uv)) return true;
   if (error) {
     char buf[160];
-    std::snprintf(buf, sizeof buf, "pt%d_cam%d (%.6g, %.6g) is outside camera %d's %dx%d image", p + 1,
-                  c + 1, xy.x(), xy.y(), c + 1, cam.width, cam.height);
+    std::snprintf(buf, sizeof buf, "pt%d_cam%d (%.6g, %.6g) is outside camera %d's %dx%d image",
+                  p + 1, c + 1, xy.x(), xy.y(), c + 1, cam.width, cam.height);
     *error = path + ":" + std::to_string(t.line[row]) + ": " + buf +
              " (1-based pixels; is --origin right?)";
   }
@@ -332,8 +328,7 @@ bool ImportDltdv(const std::string& xypts_path, const std::string& profile_path,
                " points; a wand file has 2 (pt1 and pt2, the wand's ends)";
     return false;
   }
-  if (!CheckCameraCount(wand, xypts_path, d.cameras.size(), profile_path, profile_last_line,
-                        error))
+  if (!CheckCameraCount(wand, xypts_path, d.cameras.size(), profile_path, profile_last_line, error))
     return false;
   DltdvImportSummary s;
   s.frames = static_cast<int>(wand.values.size());
@@ -361,8 +356,7 @@ bool ImportDltdv(const std::string& xypts_path, const std::string& profile_path,
     return false;
   }
   if (s.full_views == 0) {
-    if (error)
-      *error = xypts_path + ": no camera sees both wand ends (pt1 and pt2) in any row";
+    if (error) *error = xypts_path + ": no camera sees both wand ends (pt1 and pt2) in any row";
     return false;
   }
   s.wand_blobs = static_cast<int>(d.blobs.size());
@@ -397,8 +391,7 @@ bool ImportDltdv(const std::string& xypts_path, const std::string& profile_path,
       }
     }
     if (d.points.empty()) {
-      if (error)
-        *error = background_path + ": no background point seen by two or more cameras";
+      if (error) *error = background_path + ": no background point seen by two or more cameras";
       return false;
     }
     s.points = static_cast<int>(id);

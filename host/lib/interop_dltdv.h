@@ -62,17 +62,17 @@ bool ParseEasyWandProfile(const std::string& text, const std::string& path, Dltd
                           std::vector<Camera>* cameras, int* last_line, std::string* error);
 
 struct DltdvImportOptions {
-  double wand_length = 0;                   // metres, pt1 to pt2 (the wand's two ends)
+  double wand_length = 0;                      // metres, pt1 to pt2 (the wand's two ends)
   DltdvOrigin origin = DltdvOrigin::kTopLeft;  // of the points and the principal points
 };
 
 struct DltdvImportSummary {
-  int frames = 0;                // rows of the wand file
-  int wand_blobs = 0;            // blobs.csv rows
-  int full_views = 0;            // camera-frames with both wand ends
-  int points = 0;                // unpaired points kept (seen by >= 2 cameras)
-  int point_observations = 0;    // points.csv rows
-  int single_view_points = 0;    // background points seen by one camera only (not kept)
+  int frames = 0;              // rows of the wand file
+  int wand_blobs = 0;          // blobs.csv rows
+  int full_views = 0;          // camera-frames with both wand ends
+  int points = 0;              // unpaired points kept (seen by >= 2 cameras)
+  int point_observations = 0;  // points.csv rows
+  int single_view_points = 0;  // background points seen by one camera only (not kept)
 };
 
 // The whole import: profile + wand file (+ background file, path may be

@@ -128,7 +128,8 @@ void test_dlt_reprojects_like_the_calibration(void**) {
       std::vector<std::string> notes;
       std::string error;
       const std::string out = t.dir + "/dlt.csv";
-      if (!vsn::ExportCalibration(calib, o, out, &notes, &error)) std::printf("%s\n", error.c_str());
+      if (!vsn::ExportCalibration(calib, o, out, &notes, &error))
+        std::printf("%s\n", error.c_str());
       assert_true(notes.empty());  // no distortion to leave out
       const auto L = ReadDltCsv(out, 3);
       for (int c = 0; c < 3; ++c) {
@@ -247,11 +248,13 @@ void test_toml_and_ros_files(void**) {
   assert_true(notes[0].find("cam1 left out") == 0);
   std::string text;
   assert_true(vsn::ReadWholeFile(t.dir + "/calibration.toml", &text, &error));
-  assert_true(text.find("[cam_0]") != std::string::npos && text.find("[cam_2]") != std::string::npos &&
+  assert_true(text.find("[cam_0]") != std::string::npos &&
+              text.find("[cam_2]") != std::string::npos &&
               text.find("[cam_1]") == std::string::npos);
   o.format = vsn::ExportFormat::kRos;
   assert_true(vsn::ExportCalibration(calib, o, t.dir + "/ros", &notes, &error));
-  assert_true(vsn::FileExists(t.dir + "/ros/cam0.yaml") && vsn::FileExists(t.dir + "/ros/cam2.yaml") &&
+  assert_true(vsn::FileExists(t.dir + "/ros/cam0.yaml") &&
+              vsn::FileExists(t.dir + "/ros/cam2.yaml") &&
               !vsn::FileExists(t.dir + "/ros/cam1.yaml") &&
               vsn::FileExists(t.dir + "/ros/extrinsics.yaml"));
 }

@@ -117,21 +117,33 @@ void CheckImport(DltdvOrigin origin, const std::vector<Expected>& blobs,
 
 void test_top_left(void**) {
   // u = x - 1, v = y - 1.
-  CheckImport(DltdvOrigin::kTopLeft,
-              {{0, 0, 0, 0}, {0, 0, 639, 479}, {0, 1, 99.25, 199.75},
-               {2, 0, 9.5, 19.5}, {2, 1, 799, 0}, {2, 1, 0.5, 599}},
-              {{0, 0, 4, 5}, {0, 1, 6, 7}, {1, 0, 10, 11}, {1, 1, 12, 13},
-               {2, 0, 14, 15}, {2, 1, 16, 17}},
-              239.5, 299, 0.001);
+  CheckImport(
+      DltdvOrigin::kTopLeft,
+      {{0, 0, 0, 0},
+       {0, 0, 639, 479},
+       {0, 1, 99.25, 199.75},
+       {2, 0, 9.5, 19.5},
+       {2, 1, 799, 0},
+       {2, 1, 0.5, 599}},
+      {{0, 0, 4, 5}, {0, 1, 6, 7}, {1, 0, 10, 11}, {1, 1, 12, 13}, {2, 0, 14, 15}, {2, 1, 16, 17}},
+      239.5, 299, 0.001);
 }
 
 void test_bottom_left(void**) {
   // u = x - 1, v = height - y; t1 (p1) changes sign with the mirrored y axis.
   CheckImport(DltdvOrigin::kBottomLeft,
-              {{0, 0, 0, 479}, {0, 0, 639, 0}, {0, 1, 99.25, 399.25},
-               {2, 0, 9.5, 459.5}, {2, 1, 799, 599}, {2, 1, 0.5, 0}},
-              {{0, 0, 4, 474}, {0, 1, 6, 592}, {1, 0, 10, 468}, {1, 1, 12, 586},
-               {2, 0, 14, 464}, {2, 1, 16, 582}},
+              {{0, 0, 0, 479},
+               {0, 0, 639, 0},
+               {0, 1, 99.25, 399.25},
+               {2, 0, 9.5, 459.5},
+               {2, 1, 799, 599},
+               {2, 1, 0.5, 0}},
+              {{0, 0, 4, 474},
+               {0, 1, 6, 592},
+               {1, 0, 10, 468},
+               {1, 1, 12, 586},
+               {2, 0, 14, 464},
+               {2, 1, 16, 582}},
               239.5, 300, -0.001);
 }
 
@@ -149,7 +161,8 @@ void test_pixel_round_trip(void**) {
 void test_no_header_takes_the_profile_cameras(void**) {
   vsn::XyptsTable t;
   std::string error;
-  assert_true(vsn::ParseXypts("1,2,3,4,5,6,7,8\nNaN,NaN,NaN,NaN,1,1,2,2\n", "x.csv", 2, &t, &error));
+  assert_true(
+      vsn::ParseXypts("1,2,3,4,5,6,7,8\nNaN,NaN,NaN,NaN,1,1,2,2\n", "x.csv", 2, &t, &error));
   assert_false(t.has_header);
   assert_int_equal(t.num_points, 2);
   assert_int_equal(t.num_cameras, 2);
@@ -180,7 +193,8 @@ void ExpectError(const std::string& wand, const std::string& profile, const std:
 void test_bad_inputs(void**) {
   const std::string header =
       "pt1_cam1_X,pt1_cam1_Y,pt1_cam2_X,pt1_cam2_Y,pt2_cam1_X,pt2_cam1_Y,pt2_cam2_X,pt2_cam2_Y\n";
-  ExpectError(header + "1,1,2,2,3,3,4,4\n5,5,6,6,7,7\n", kProfile, "w.csv:3: 6 columns, expected 8");
+  ExpectError(header + "1,1,2,2,3,3,4,4\n5,5,6,6,7,7\n", kProfile,
+              "w.csv:3: 6 columns, expected 8");
   ExpectError(header + "1,1,2,2,3,3,4,4\n", "1 500 640 480 320 240 1 0 0 0 0 0\n",
               "p.txt:1: 1 camera, but");
   ExpectError(header + "NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN\n,,,,,,,\n", kProfile,
@@ -188,9 +202,10 @@ void test_bad_inputs(void**) {
   ExpectError(header + "1,1,abc,2,3,3,4,4\n", kProfile,
               "w.csv:2: column 3: 'abc' is not a number or NaN");
   ExpectError(header + "1,1,2,NaN,3,3,4,4\n", kProfile, "w.csv:2: columns 3-4: one of X and Y");
-  ExpectError("pt1_cam1_X,pt1_cam1_Y,pt1_cam2_Y,pt1_cam2_X,pt2_cam1_X,pt2_cam1_Y,pt2_cam2_X,"
-              "pt2_cam2_Y\n",
-              kProfile, "w.csv:1: header column 3 is 'pt1_cam2_Y'");
+  ExpectError(
+      "pt1_cam1_X,pt1_cam1_Y,pt1_cam2_Y,pt1_cam2_X,pt2_cam1_X,pt2_cam1_Y,pt2_cam2_X,"
+      "pt2_cam2_Y\n",
+      kProfile, "w.csv:1: header column 3 is 'pt1_cam2_Y'");
   ExpectError("pt1_cam1_X,pt1_cam1_Y,pt1_cam2_X,pt1_cam2_Y\n1,1,2,2\n", kProfile,
               "w.csv:1: 1 points; a wand file has 2");
   ExpectError(header + "1,1,2,2,641,3,4,4\n", kProfile,
