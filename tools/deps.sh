@@ -21,7 +21,7 @@ HOST_PKGS=(
   clang libclang-rt-14-dev clang-format cppcheck
   iproute2 procps
   chromium
-  python3-venv
+  python3-venv python3-yaml
 )
 CROSS_PKGS=(
   gcc-aarch64-linux-gnu qemu-user-static libc6-dev-arm64-cross
