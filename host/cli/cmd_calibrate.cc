@@ -39,7 +39,7 @@ void Usage(FILE* out) {
                "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
                "  --ceres-ba             global BA by Ceres (SPARSE_SCHUR) instead of vsn's LM\n"
                "                         (the same optimum, slower: a baseline)\n"
-               "  --quiet                no tables, only errors\n"
+               "  --quiet                no tables, no progress lines, only errors\n"
                "  --verbose              time per stage and solver reports on stderr\n"
                "exit status: 0 every camera calibrated; 1 bad input or failure (nothing\n"
                "written); 3 some cameras not calibrated (named; the file marks them).\n");
@@ -233,6 +233,7 @@ int RunCalibrate(int argc, char** argv) {
     return 1;
   }
   CalibrationResult result;
+  opt.progress = !quiet;
   if (!Calibrate(ds, opt, &result, &err)) {
     std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
     return 1;

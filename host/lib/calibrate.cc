@@ -28,18 +28,32 @@ using Clock = std::chrono::steady_clock;
 
 class StageTimer {
  public:
-  StageTimer(CalibrationResult* result, bool verbose) : result_(result), verbose_(verbose) {}
+  StageTimer(CalibrationResult* result, const CalibrateOptions& opt)
+      : result_(result), verbose_(opt.verbose), progress_(opt.progress && !opt.verbose) {}
   void Done(const char* stage) {
     const auto now = Clock::now();
     const double s = std::chrono::duration<double>(now - last_).count();
     result_->stage_seconds.emplace_back(stage, s);
     if (verbose_) std::fprintf(stderr, "calibrate: %-28s %8.3f s\n", stage, s);
     last_ = now;
+    if (!progress_) return;
+    // A long run (over 2 s) says where it is, one line per stage; the
+    // stages done before that in one line.
+    double total = 0;
+    for (const auto& st : result_->stage_seconds) total += st.second;
+    if (total < 2.0) return;
+    if (total - s < 2.0) {
+      std::string done;
+      for (const auto& st : result_->stage_seconds) done += (done.empty() ? "" : ", ") + st.first;
+      std::fprintf(stderr, "calibrate: %s done (%.1f s)\n", done.c_str(), total);
+      return;
+    }
+    std::fprintf(stderr, "calibrate: %s done (%.1f s, %.1f s in all)\n", stage, s, total);
   }
 
  private:
   CalibrationResult* result_;
-  bool verbose_;
+  bool verbose_, progress_;
   Clock::time_point last_ = Clock::now();
 };
 
@@ -921,7 +935,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
                std::to_string(m - 1);
     return false;
   }
-  StageTimer timer(&R, opt.verbose);
+  StageTimer timer(&R, opt);
   int ref = opt.reference_camera;
 
   // ---- 3. vision graph, Dijkstra, chained poses ----
@@ -1409,7 +1423,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
 bool Calibrate(const Dataset& ds, const CalibrateOptions& opt, CalibrationResult* result,
                std::string* error) {
   *result = CalibrationResult();
-  StageTimer timer(result, opt.verbose);
+  StageTimer timer(result, opt);
   // ---- 1. wand identification ----
   const WandObservations views = IdentifyWand(ds, opt.wand_id, &result->wand_id_stats);
   if (opt.verbose)

@@ -70,6 +70,7 @@ struct CalibrateOptions {
   bool ceres_ba = false;             // global BA by Ceres also with fixed intrinsics (baseline)
   bool compute_covariance = true;    // position_std from the final problem's covariance
   bool verbose = false;              // stage log to stderr
+  bool progress = false;             // one line per stage on stderr once a run takes over 2 s
 };
 
 struct CameraCalibration {

@@ -36,7 +36,18 @@ check "crb runs" "[ $? -eq 0 ] && grep -q 'Cramer-Rao' '$T/crb.txt'"
 # 0.5 % off and its principal point 3 px off; refining brings the reprojection RMS back to
 # that of the right intrinsics and the relative centres much closer to the truth ----
 "$BIN/vsnsim" --preset "paper8:frames=1000" --seed 7 --out "$T/p8" --quiet >/dev/null 2>&1
-"$BIN/vsncal" calibrate "$T/p8" -o "$T/p8.yaml" --quiet >/dev/null 2>&1
+"$BIN/vsncal" calibrate "$T/p8" -o "$T/p8.yaml" --quiet >/dev/null 2>"$T/quiet_err.txt"
+check "--quiet: nothing on stderr" "[ ! -s '$T/quiet_err.txt' ]"
+# progress: one line per stage once a run has taken 2 s (stages done before in one line)
+"$BIN/vsncal" calibrate "$T/p8" -o "$T/p8b.yaml" >"$T/p8_out.txt" 2>"$T/p8_err.txt"
+total=$(grep -o 'total [0-9.]* s' "$T/p8_out.txt" | awk '{print $2}')
+if awk -v t="$total" 'BEGIN { exit !(t >= 2.5) }'; then
+  check "progress lines on a run of ${total} s" \
+    "grep -q '^calibrate: wand identification, pairwise.* done (' '$T/p8_err.txt' &&
+     grep -q '^calibrate: metrics done (.* s in all)' '$T/p8_err.txt'"
+else
+  check "no progress lines on a run of ${total} s" "[ ! -s '$T/p8_err.txt' ]"
+fi
 cp -r "$T/p8" "$T/dsi"
 for f in "$T"/dsi/cameras/cam*.yaml; do
   awk -v f=0.005 -v d=3 '
