@@ -507,6 +507,18 @@ struct CamGeom {
     if (!(pc.z() > 1e-9)) return false;
     return cam->ImgFromCam(pc, uv) && uv->allFinite();
   }
+  // The same with d(uv)/d(X) (the model's Jacobian times R).
+  bool Project(const Eigen::Vector3d& X, Eigen::Vector2d* uv,
+               Eigen::Matrix<double, 2, 3>* d_uv_d_X) const {
+    const Eigen::Vector3d pc = R * X + t;
+    if (!(pc.z() > 1e-9)) return false;
+    Eigen::Matrix<double, 2, 3> J;
+    if (!cam->ImgFromCam(pc, uv, &J) || !uv->allFinite() || !J.allFinite()) return false;
+    *d_uv_d_X = J * R;
+    return true;
+  }
+  // Pixels per radian near the axis (a bound's scale for cheap pre-checks).
+  double focal = 0;
 };
 
 std::vector<CamGeom> CameraGeometry(const ReportCalibration& calib) {
@@ -520,6 +532,7 @@ std::vector<CamGeom> CameraGeometry(const ReportCalibration& calib) {
     g[i].Rt = g[i].R.transpose();
     g[i].t = c.cam_from_world.translation;
     g[i].C = c.cam_from_world.Center();
+    g[i].focal = c.camera.MeanFocal();
   }
   return g;
 }
@@ -531,34 +544,20 @@ struct RayBlob {
 };
 
 // Gauss-Newton on the reprojection error of X over the member blobs
-// (numerical Jacobian; 3 unknowns).
+// (the camera models' Jacobians; 3 unknowns).
 Eigen::Vector3d RefinePoint(const std::vector<CamGeom>& geo, const std::vector<RayBlob>& blobs,
                             const std::vector<int>& members, Eigen::Vector3d X) {
   for (int it = 0; it < 6; ++it) {
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    const double h = 1e-6 * std::max(1.0, X.norm());
     bool ok = true;
     for (int m : members) {
-      const CamGeom& cg = geo[blobs[m].cam];
       Eigen::Vector2d p0;
-      if (!cg.Project(X, &p0)) {
+      Eigen::Matrix<double, 2, 3> J;
+      if (!geo[blobs[m].cam].Project(X, &p0, &J)) {
         ok = false;
         break;
       }
-      Eigen::Matrix<double, 2, 3> J;
-      for (int k = 0; k < 3; ++k) {
-        Eigen::Vector3d Xp = X, Xm = X;
-        Xp[k] += h;
-        Xm[k] -= h;
-        Eigen::Vector2d pp, pm;
-        if (!cg.Project(Xp, &pp) || !cg.Project(Xm, &pm)) {
-          ok = false;
-          break;
-        }
-        J.col(k) = (pp - pm) / (2 * h);
-      }
-      if (!ok) break;
       const Eigen::Vector2d r = blobs[m].uv - p0;
       H += J.transpose() * J;
       g += J.transpose() * r;
@@ -604,6 +603,12 @@ double WandGeometryCost(const std::vector<Eigen::Vector3d>& pts, int a, int b, i
 
 ReportReconstruction ReconstructForReport(const ReportCalibration& calib, const Dataset& dataset,
                                           const ReportOptions& options) {
+  // A pair of rays missing each other by more than this many tolerances
+  // (as angle x focal length) is not projected.
+  constexpr double kPreCheckMargin = 4.0;
+  // An extended candidate whose mean error is below this many tolerances
+  // settles its blobs: seeds of two of them are not extended again.
+  constexpr double kSettledErr = 0.2;
   ReportReconstruction rec;
   const std::vector<CamGeom> geo = CameraGeometry(calib);
   double tol = options.match_tolerance_px;
@@ -627,13 +632,17 @@ ReportReconstruction ReconstructForReport(const ReportCalibration& calib, const 
       blobs.push_back({b.camera, b.uv, (geo[b.camera].Rt * *bearing).normalized()});
     }
     begin = end;
-    // Two-view candidates, extended to every camera that agrees.
+    // Two-view seeds: pairs of rays whose closest approach may reproject
+    // within the tolerance, by a cheap bound (the miss between the rays as an
+    // angle times the focal length, with a wide margin for distortion); the
+    // projections are checked only for the seeds that get extended.
     struct Candidate {
       std::vector<int> members;
       Eigen::Vector3d X;
       double err;
+      double cos_angle;  // of the seed pair's rays (nearer 0 = better conditioned)
     };
-    std::vector<Candidate> cands;
+    std::vector<Candidate> seeds;
     for (size_t i = 0; i < blobs.size(); ++i) {
       for (size_t j = i + 1; j < blobs.size(); ++j) {
         const RayBlob &a = blobs[i], &b = blobs[j];
@@ -644,19 +653,41 @@ ReportReconstruction ReconstructForReport(const ReportCalibration& calib, const 
         if (den < 1e-10) continue;
         const double s = (bb * e - d) / den, t = (e - bb * d) / den;
         if (s <= 0 || t <= 0) continue;
-        const Eigen::Vector3d X = 0.5 * (geo[a.cam].C + s * a.dir + geo[b.cam].C + t * b.dir);
-        Eigen::Vector2d pa, pb;
-        if (!geo[a.cam].Project(X, &pa) || !geo[b.cam].Project(X, &pb)) continue;
-        const double ea = (pa - a.uv).norm(), eb = (pb - b.uv).norm();
-        if (ea > tol || eb > tol) continue;
-        Candidate c;
-        c.members = {static_cast<int>(i), static_cast<int>(j)};
-        c.X = X;
-        c.err = ea + eb;
+        const Eigen::Vector3d Pa = geo[a.cam].C + s * a.dir, Pb = geo[b.cam].C + t * b.dir;
+        const double half_miss = 0.5 * (Pa - Pb).norm();
+        if (geo[a.cam].focal * half_miss / s > kPreCheckMargin * tol ||
+            geo[b.cam].focal * half_miss / t > kPreCheckMargin * tol)
+          continue;
+        seeds.push_back({{static_cast<int>(i), static_cast<int>(j)}, 0.5 * (Pa + Pb), 0, bb});
+      }
+    }
+    // Extended to every camera that agrees, the best-conditioned seeds first;
+    // a seed whose two blobs already sit together in an extended candidate
+    // that fits well would only find that candidate again (32 cameras: ~500
+    // seeds per marker). Where it does not fit well (markers close together
+    // in some images), every seed is extended and the greedy choice below
+    // picks among them.
+    std::sort(seeds.begin(), seeds.end(), [](const Candidate& x, const Candidate& y) {
+      return std::fabs(x.cos_angle) < std::fabs(y.cos_angle);
+    });
+    std::vector<Candidate> cands;
+    std::vector<char> settled(blobs.size(), 0);  // in a well-fitting extended candidate
+    for (Candidate& c : seeds) {
+      const int i = c.members[0], j = c.members[1];
+      if (settled[i] && settled[j]) continue;  // both already in well-fitting points
+      Eigen::Vector2d pa, pb;
+      if (!geo[blobs[i].cam].Project(c.X, &pa) || !geo[blobs[j].cam].Project(c.X, &pb) ||
+          (pa - blobs[i].uv).norm() > tol || (pb - blobs[j].uv).norm() > tol)
+        continue;
+      // Extended from the seed's point, then once more from the point refined
+      // on those members (a seed's depth can be poor).
+      const int cam_a = blobs[i].cam, cam_b = blobs[j].cam;
+      auto extend = [&](const Eigen::Vector3d& X, Candidate* out) {
+        out->members = {i, j};
+        out->err = 0;
         for (int cam = 0; cam < M; ++cam) {
-          if (cam == a.cam || cam == b.cam || by_cam[cam].empty()) continue;
           Eigen::Vector2d p;
-          if (!geo[cam].Project(X, &p)) continue;
+          if (by_cam[cam].empty() || !geo[cam].Project(X, &p)) continue;
           int best = -1;
           double best_e = tol;
           for (int k : by_cam[cam]) {
@@ -666,14 +697,26 @@ ReportReconstruction ReconstructForReport(const ReportCalibration& calib, const 
               best = k;
             }
           }
-          if (best >= 0) {
-            c.members.push_back(best);
-            c.err += best_e;
+          if (cam == cam_a || cam == cam_b) {
+            out->err += best >= 0 ? best_e : tol;
+          } else if (best >= 0) {
+            out->members.push_back(best);
+            out->err += best_e;
           }
         }
-        c.err /= c.members.size();
-        cands.push_back(std::move(c));
+        out->err /= out->members.size();
+      };
+      extend(c.X, &c);
+      if (c.members.size() > 2) {
+        const Eigen::Vector3d X = RefinePoint(geo, blobs, c.members, c.X);
+        Candidate again = c;
+        again.X = X;
+        if (X.allFinite()) extend(X, &again);
+        if (again.members.size() >= c.members.size()) c = std::move(again);
       }
+      if (c.members.size() >= 3 && c.err <= kSettledErr * tol)
+        for (int m : c.members) settled[m] = 1;
+      cands.push_back(std::move(c));
     }
     std::sort(cands.begin(), cands.end(), [](const Candidate& x, const Candidate& y) {
       if (x.members.size() != y.members.size()) return x.members.size() > y.members.size();
@@ -681,10 +724,15 @@ ReportReconstruction ReconstructForReport(const ReportCalibration& calib, const 
     });
     std::vector<char> used(blobs.size(), 0);
     std::vector<Eigen::Vector3d> frame_points;
-    for (const Candidate& c : cands) {
-      bool free = true;
-      for (int m : c.members) free = free && !used[m];
-      if (!free) continue;
+    for (Candidate& c : cands) {
+      // Blobs taken by a point accepted before leave the candidate (two
+      // markers merged into one blob belong to one point); what remains is
+      // accepted while it keeps two cameras and half of its members.
+      const size_t had = c.members.size();
+      c.members.erase(std::remove_if(c.members.begin(), c.members.end(),
+                                     [&](int m) { return used[m] != 0; }),
+                      c.members.end());
+      if (c.members.size() < 2 || 2 * c.members.size() < had) continue;
       for (int m : c.members) used[m] = 1;
       const Eigen::Vector3d X = RefinePoint(geo, blobs, c.members, c.X);
       std::vector<ReportResidual> res;
