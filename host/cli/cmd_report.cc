@@ -29,12 +29,17 @@ void PrintHelp(FILE* out) {
       "                   build/bench/calibrate_noise.json or build/bench/*noise*.json)\n"
       "  --title TEXT     page title\n"
       "  --tolerance PX   triangulation match tolerance for residuals (default 3 px,\n"
-      "                   or 6x the calibration's RMS if larger)\n");
+      "                   or 6x the calibration's RMS if larger)\n"
+      "  --quiet          no progress lines on stderr (one per stage by default)\n"
+      "The page leads with calibrate's verdict (good / usable / poor) and the cameras\n"
+      "that did not pass, worst first, each with its next step.\n");
 }
 
 int RunReport(int argc, char** argv) {
   std::string calibration, dataset, output;
   ReportOptions options;
+  options.progress = true;
+  bool quiet = false;
   auto usage = [](const std::string& msg) {
     std::fprintf(stderr, "vsncal report: %s (see --help)\n", msg.c_str());
     return 2;
@@ -52,6 +57,9 @@ int RunReport(int argc, char** argv) {
       return 0;
     } else if (a == "-o" || a == "--output") {
       if (!value(&output)) return usage(a + " needs a file");
+    } else if (a == "--quiet") {
+      quiet = true;
+      options.progress = false;
     } else if (a == "--developer") {
       options.developer = true;
     } else if (a == "--bench") {
@@ -82,7 +90,7 @@ int RunReport(int argc, char** argv) {
     std::fprintf(stderr, "vsncal report: %s\n", error.c_str());
     return 1;
   }
-  std::printf("vsncal report: wrote %s\n", output.c_str());
+  if (!quiet) std::printf("vsncal report: wrote %s\n", output.c_str());
   return 0;
 }
 

@@ -67,6 +67,26 @@ constexpr double kMaxExactFrame = 9007199254740992.0;  // 2^53: integers exact i
 
 }  // namespace
 
+std::string VerdictOf(const std::vector<std::string>& camera_verdicts, bool usable) {
+  int failed = 0, warned = 0;
+  for (const std::string& v : camera_verdicts) {
+    failed += v == "fail";
+    warned += v == "warn";
+  }
+  if (!usable || camera_verdicts.empty() || 2 * failed >= static_cast<int>(camera_verdicts.size()))
+    return "poor";
+  return failed + warned > 0 ? "usable" : "good";
+}
+
+std::string CalibrationVerdict(const CalibrationResult& r) {
+  std::vector<std::string> v(r.num_cameras, "pass");
+  for (int c = 0; c < r.num_cameras; ++c) {
+    if (c < static_cast<int>(r.verdict.size())) v[c] = r.verdict[c];
+    if (c >= static_cast<int>(r.cameras.size()) || !r.cameras[c].calibrated) v[c] = "fail";
+  }
+  return VerdictOf(v, r.usable);
+}
+
 std::string CalibrationToYaml(const CalibrationResult& r) {
   cv::FileStorage fs(
       ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
@@ -76,9 +96,15 @@ std::string CalibrationToYaml(const CalibrationResult& r) {
   fs << "world_frame" << r.world_frame;
   fs << "reprojection_rms" << r.reprojection_rms;
   fs << "wand_length_rms" << r.wand_length_rms;
+  fs << "verdict" << CalibrationVerdict(r);
   for (int c = 0; c < m; ++c) {
     const CameraCalibration& cc = r.cameras[c];
     fs << ("cam" + std::to_string(c)) << "{";
+    const bool has = c < static_cast<int>(r.verdict.size());
+    fs << "verdict" << (has ? r.verdict[c] : std::string(cc.calibrated ? "pass" : "fail"));
+    fs << "next_step"
+       << (c < static_cast<int>(r.next_step.size()) ? r.next_step[c]
+                                                      : std::string(cc.calibrated ? "" : cc.reason));
     fs << "image_width" << cc.camera.width;
     fs << "image_height" << cc.camera.height;
     fs << "distortion_model" << CameraModelName(cc.camera.model);
@@ -172,24 +198,26 @@ bool WriteCalibration(const std::string& path, const CalibrationResult& result,
   return AtomicWriteFile(path, text, error);
 }
 
-bool ReadCalibration(const std::string& path, CalibrationResult* result, std::string* error) {
+bool ReadCalibration(const std::string& path, CalibrationResult* result, std::string* error,
+                     std::string* verdict) {
   if (!FileExists(path)) {
     if (error) *error = path + ": no such file";
     return false;
   }
   std::string text;
   if (!ReadWholeFile(path, &text, error)) return false;
-  return ParseCalibration(text, path, result, error);
+  return ParseCalibration(text, path, result, error, verdict);
 }
 
 bool ParseCalibration(const std::string& text, const std::string& path, CalibrationResult* result,
-                      std::string* error) {
+                      std::string* error, std::string* verdict) {
   auto fail = [&](const std::string& why) {
     if (error) *error = path + ": " + why;
     return false;
   };
   if (text.empty()) return fail("empty file");
   CalibrationResult r;
+  std::string file_verdict;
   try {
     cv::FileStorage fs(
         text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
@@ -225,12 +253,30 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
     if (!fs["wand_length_rms"].empty() &&
         (!ReadFinite(fs["wand_length_rms"], &r.wand_length_rms) || r.wand_length_rms < 0))
       return fail("wand_length_rms: negative or not a finite number");
+    const cv::FileNode v = fs["verdict"];
+    if (!v.empty()) {
+      file_verdict = v.isString() ? static_cast<std::string>(v) : "";
+      if (file_verdict != "good" && file_verdict != "usable" && file_verdict != "poor")
+        return fail("verdict: must be good, usable or poor");
+    }
     r.cameras.resize(r.num_cameras);
+    r.verdict.assign(r.num_cameras, "pass");
+    r.next_step.assign(r.num_cameras, "");
     for (int c = 0; c < r.num_cameras; ++c) {
       const std::string key = "cam" + std::to_string(c);
       const cv::FileNode n = fs[key];
       if (!n.isMap()) return fail(key + ": missing");
       CameraCalibration& cc = r.cameras[c];
+      const cv::FileNode cv_ = n["verdict"], ns = n["next_step"];
+      if (!cv_.empty()) {
+        r.verdict[c] = cv_.isString() ? static_cast<std::string>(cv_) : "";
+        if (r.verdict[c] != "pass" && r.verdict[c] != "warn" && r.verdict[c] != "fail")
+          return fail(key + ".verdict: must be pass, warn or fail");
+      }
+      if (!ns.empty()) {
+        if (!ns.isString()) return fail(key + ".next_step: not a string");
+        r.next_step[c] = static_cast<std::string>(ns);
+      }
       const cv::FileNode dm = n["distortion_model"];
       const auto model = CameraModelFromName(dm.isString() ? static_cast<std::string>(dm) : "");
       if (!model) return fail(key + ".distortion_model: fisheye or plumb_bob");
@@ -323,6 +369,7 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
   for (const auto& c : r.cameras) n_cal += c.calibrated ? 1 : 0;
   r.all_calibrated = n_cal == r.num_cameras;
   r.usable = n_cal >= 2;
+  if (verdict) *verdict = file_verdict.empty() ? CalibrationVerdict(r) : file_verdict;
   *result = std::move(r);
   return true;
 }

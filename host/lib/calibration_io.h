@@ -15,13 +15,27 @@
 //   a, b with a < b, the pairs the partner limit skipped by design; only when any) },
 // outliers (Nx2 matrix of integers, dt d so frames up to 2^53 are exact:
 // frame, camera), components (strings).
+// The verdict (issue 15): top-level `verdict` (good | usable | poor, see
+// CalibrationVerdict) and per camera `verdict` (pass | warn | fail) and
+// `next_step` (what to do; "" on pass). Optional on read: files written
+// before them still load (every camera then reads as "pass", no next step).
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "host/lib/calibrate.h"
 
 namespace vsn {
+
+// The whole calibration's verdict from the per-camera ones: "poor" when it is
+// not usable or half of the cameras or more failed (or were left out),
+// "usable" when some camera has a warning or failed, "good" when every camera
+// passed. (`vsncal calibrate` exits 3 when a camera failed.)
+std::string CalibrationVerdict(const CalibrationResult& result);
+// The same rule on per-camera verdicts (an uncalibrated camera's is "fail")
+// and whether at least two cameras are calibrated (the report's reader).
+std::string VerdictOf(const std::vector<std::string>& camera_verdicts, bool usable);
 
 // Serialises the result (written atomically: temporary file, then rename).
 std::string CalibrationToYaml(const CalibrationResult& result);
@@ -32,9 +46,14 @@ bool WriteCalibration(const std::string& path, const CalibrationResult& result, 
 // Every field is validated: num_cameras (1..4096) against the cam<i> maps,
 // reference_camera in range, finite numbers, R orthonormal with determinant
 // +1, every matrix through ReadSmallMatrix (yaml_util.h) with its size bound.
-bool ReadCalibration(const std::string& path, CalibrationResult* result, std::string* error);
+// The verdict keys are checked (good/usable/poor, pass/warn/fail, a string
+// next_step) and fill result->verdict / next_step (all "pass", "" when the
+// file has none); *verdict (optional) gets the file's top-level verdict, or
+// CalibrationVerdict() of what was read when the file has none.
+bool ReadCalibration(const std::string& path, CalibrationResult* result, std::string* error,
+                     std::string* verdict = nullptr);
 // The same from the file's text (errors name `path`); the fuzzer's entry.
 bool ParseCalibration(const std::string& text, const std::string& path, CalibrationResult* result,
-                      std::string* error);
+                      std::string* error, std::string* verdict = nullptr);
 
 }  // namespace vsn

@@ -1,6 +1,8 @@
 #include "host/lib/report.h"
 
 #include <algorithm>
+#include <cctype>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +17,7 @@
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
 
+#include "host/lib/calibration_io.h"
 #include "host/lib/capture.h"
 #include "host/lib/io_util.h"
 #include "host/lib/svg.h"
@@ -366,6 +369,17 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
         rc.has_position_std = true;
         rc.position_std = Eigen::Vector3d(s[0], s[1], s[2]);
       }
+      const cv::FileNode v = n["verdict"], ns = n["next_step"];
+      if (v.isString()) rc.verdict = static_cast<std::string>(v);
+      if (rc.verdict != "" && rc.verdict != "pass" && rc.verdict != "warn" && rc.verdict != "fail") {
+        c.notes.push_back(CamName(i) + ".verdict '" + rc.verdict + "' is not pass, warn or fail");
+        rc.verdict.clear();
+      }
+      if (ns.isString()) rc.next_step = static_cast<std::string>(ns);
+      if (!rc.calibrated) {
+        rc.verdict = "fail";
+        if (rc.next_step.empty()) rc.next_step = rc.reason;
+      }
       int parent = -2;
       if (NodeInt(n["parent"], &parent) || NodeInt(n["dijkstra_parent"], &parent))
         rc.parent = parent >= -1 && parent < M ? parent : -2;
@@ -373,6 +387,15 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
         rc.parent = static_cast<int>(top_parent[i]);
     }
 
+    const cv::FileNode v = fs["verdict"];
+    if (v.isString()) c.verdict = static_cast<std::string>(v);
+    c.verdict_in_file = c.verdict == "good" || c.verdict == "usable" || c.verdict == "poor";
+    if (!c.verdict_in_file) {
+      c.notes.push_back(c.verdict.empty() ? "no verdict in the file (written before verdicts): "
+                                            "derived here from the cameras' RMS"
+                                          : "verdict '" + c.verdict + "' is not good, usable or poor");
+      c.verdict.clear();
+    }
     std::string which;
     cv::FileNode g = FirstOf(fs, {"vision_graph_rms", "pairwise_rms", "vision_graph"}, &which);
     if (!g.empty() && g.isMap() && !g["pairwise_rms"].empty())
@@ -948,10 +971,54 @@ const Json* FindSweep(const Json& j, std::string* sigma_key, int depth = 0) {
 
 // ---- page parts ------------------------------------------------------------------------
 
+// Verdicts a file does not hold (written before them): an uncalibrated camera
+// fails (the reader says so), a camera whose RMS is above worst_factor times
+// the median warns; the whole by calibrate's rule (VerdictOf).
+void CompleteVerdicts(const ReportOptions& opt, ReportCalibration* cal) {
+  std::vector<double> rms;
+  for (const auto& c : cal->cameras)
+    if (c.calibrated && c.reprojection_rms >= 0) rms.push_back(c.reprojection_rms);
+  const double med = rms.size() >= 3 ? Percentile(rms, 0.5) : 0;
+  std::vector<std::string> all;
+  int calibrated = 0;
+  for (int i = 0; i < cal->num_cameras; ++i) {
+    ReportCamera& c = cal->cameras[i];
+    calibrated += c.calibrated;
+    if (c.verdict.empty()) {
+      c.verdict = "pass";
+      if (med > 0 && c.reprojection_rms > opt.worst_factor * med) {
+        c.verdict = "warn";
+        c.next_step = "RMS " + Fmt(c.reprojection_rms, 2) + " px, " +
+                      Fmt(c.reprojection_rms / med, 1) + "x the median: re-check its intrinsics (" +
+                      "cameras/" + CamName(i) + ".yaml)";
+      }
+    }
+    all.push_back(c.verdict);
+  }
+  if (cal->verdict.empty()) cal->verdict = VerdictOf(all, calibrated >= 2);
+}
+
+// The cameras that did not pass, worst first: failures (uncalibrated ones
+// first), then warnings, each by RMS from the highest.
+std::vector<int> WorstFirst(const ReportCalibration& cal) {
+  std::vector<int> out;
+  for (int i = 0; i < cal.num_cameras; ++i)
+    if (cal.cameras[i].verdict != "pass") out.push_back(i);
+  auto rank = [&](int i) {
+    const ReportCamera& c = cal.cameras[i];
+    return c.verdict == "fail" ? (c.calibrated ? 1 : 0) : 2;
+  };
+  std::stable_sort(out.begin(), out.end(), [&](int a, int b) {
+    if (rank(a) != rank(b)) return rank(a) < rank(b);
+    return cal.cameras[a].reprojection_rms > cal.cameras[b].reprojection_rms;
+  });
+  return out;
+}
+
 struct Page {
   const ReportInputs& in;
   const ReportOptions& opt;
-  const ReportCalibration& cal;
+  ReportCalibration cal;  // the file's, verdicts completed (CompleteVerdicts)
   ReportReconstruction rec;
   bool has_rec = false;
   // Truth camera centres in the calibration's frame (when known).
@@ -967,7 +1034,9 @@ struct Page {
   std::string html;
 
   explicit Page(const ReportInputs& i, const ReportOptions& o)
-      : in(i), opt(o), cal(i.calibration) {}
+      : in(i), opt(o), cal(i.calibration) {
+    CompleteVerdicts(opt, &cal);
+  }
 
   void Note(const std::string& s) { html += "<p class=\"note\">" + Esc(s) + "</p>\n"; }
 };
@@ -1006,27 +1075,44 @@ void PrepareTruth(Page* p) {
   }
 }
 
-std::vector<int> FlaggedWorst(const ReportCalibration& cal, double factor) {
-  std::vector<double> rms;
-  for (const auto& c : cal.cameras)
-    if (c.calibrated && c.reprojection_rms >= 0) rms.push_back(c.reprojection_rms);
-  std::vector<int> out;
-  if (rms.size() < 2) return out;
-  const double med = Percentile(rms, 0.5);
-  for (int i = 0; i < cal.num_cameras; ++i) {
-    const auto& c = cal.cameras[i];
-    if (!c.calibrated || c.reprojection_rms < 0) continue;
-    if (c.reprojection_rms > factor * med) out.push_back(i);
-  }
-  return out;
-}
-
 void Summary(Page* p) {
   const auto& cal = p->cal;
   int ok = 0;
   for (const auto& c : cal.cameras) ok += c.calibrated;
   std::string& h = p->html;
-  h += "<section id=\"summary\"><h2>Summary</h2>\n<table class=\"kv\">\n";
+  h += "<section id=\"summary\"><h2>Summary</h2>\n";
+  // The verdict first: the whole, then the cameras that did not pass, worst
+  // first, each with what to do.
+  const std::vector<int> worst = WorstFirst(cal);
+  const std::string verdict = cal.verdict.empty() ? "poor" : cal.verdict;
+  std::string upper = verdict;
+  for (char& ch : upper) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  h += "<div class=\"verdict " + Esc(verdict) + "\" id=\"verdict\"><b>Verdict: " + Esc(upper) +
+       "</b> &#8212; ";
+  if (worst.empty()) {
+    h += "every camera passed (" + std::to_string(cal.num_cameras) + " of " +
+         std::to_string(cal.num_cameras) + ")";
+  } else {
+    int fails = 0;
+    for (int i : worst) fails += cal.cameras[i].verdict == "fail";
+    h += std::to_string(cal.num_cameras - static_cast<int>(worst.size())) + " of " +
+         std::to_string(cal.num_cameras) + " cameras passed, " + std::to_string(fails) +
+         " failed, " + std::to_string(worst.size() - fails) + " with a warning";
+  }
+  if (!cal.verdict_in_file) h += " <span class=\"muted\">(derived here: not in the file)</span>";
+  h += "\n";
+  if (!worst.empty()) {
+    h += "<ol class=\"next\">";
+    for (int i : worst) {
+      const ReportCamera& c = cal.cameras[i];
+      h += "<li><span class=\"tag " + std::string(c.verdict == "fail" ? "bad" : "warn") + "\">" +
+           Esc(c.verdict) + "</span> <b>" + CamName(i) + "</b>: " +
+           Esc(c.next_step.empty() ? std::string("no next step in the file") : c.next_step) +
+           "</li>";
+    }
+    h += "</ol>";
+  }
+  h += "</div>\n<table class=\"kv\">\n";
   auto row = [&](const std::string& k, const std::string& v, const std::string& cls = "") {
     h += "<tr><th>" + k + "</th><td" + (cls.empty() ? "" : " class=\"" + cls + "\"") + ">" + v +
          "</td></tr>\n";
@@ -1199,16 +1285,12 @@ void VisionGraphSection(Page* p) {
   // The adjacency matrix (the paper's Fig. 15a).
   h += "<div class=\"panel\">";
   if (has_rms) {
-    double maxw = 0, minw = 1e300;
+    std::vector<double> edges;
     for (int a = 0; a < M; ++a)
-      for (int b = 0; b < M; ++b)
-        if (a != b && cal.pair_rms(a, b) >= 0 && std::isfinite(cal.pair_rms(a, b))) {
-          maxw = std::max(maxw, cal.pair_rms(a, b));
-          minw = std::min(minw, cal.pair_rms(a, b));
-        }
-    // Colour by position between the smallest and the largest edge, but only
-    // when they differ by more than 20 % (else all green: no outlier pair).
-    const bool spread = maxw > 1.2 * minw;
+      for (int b = a + 1; b < M; ++b)
+        if (cal.pair_rms(a, b) >= 0 && std::isfinite(cal.pair_rms(a, b)))
+          edges.push_back(cal.pair_rms(a, b));
+    const double medw = edges.empty() ? 0 : Percentile(edges, 0.5);
     auto skipped = [&](int a, int b) {
       return cal.pair_skipped.rows() == M && cal.pair_skipped(a, b) != 0;
     };
@@ -1229,8 +1311,10 @@ void VisionGraphSection(Page* p) {
         } else if (!(w >= 0) || !std::isfinite(w)) {
           h += "<td class=\"inf\">INF</td>";
         } else {
-          // Green (low) to orange (high), relative to the largest edge.
-          const double f = spread ? (w - minw) / (maxw - minw) : 0;
+          // Green at the median edge to orange at 3x it (where calibrate calls a
+          // camera's pairwise fits suspect): relative to the noise, not to the
+          // best edge.
+          const double f = std::clamp(medw > 0 ? (w / medw - 1) / 2 : 0, 0.0, 1.0);
           char style[96];
           std::snprintf(style, sizeof style, "background:hsl(%d,70%%,%d%%)",
                         static_cast<int>(120 - 90 * f), static_cast<int>(88 - 10 * f));
@@ -1538,24 +1622,22 @@ void CameraTable(Page* p) {
   const auto& cal = p->cal;
   const int M = cal.num_cameras;
   std::string& h = p->html;
-  const std::vector<int> worst = FlaggedWorst(cal, p->opt.worst_factor);
-  int highest_rms = -1, num_rms = 0;
-  for (int i = 0; i < M; ++i) {
-    const auto& c = cal.cameras[i];
-    if (!c.calibrated || c.reprojection_rms < 0) continue;
-    ++num_rms;
-    if (highest_rms < 0 || c.reprojection_rms > cal.cameras[highest_rms].reprojection_rms)
-      highest_rms = i;
-  }
-  if (num_rms < 2) highest_rms = -1;
+  // Errors against the truth are flagged relative to the noise: above 3x the
+  // camera's own position sigma and twice the median error (never merely the
+  // largest one).
   std::vector<double> terr(M, -1);
-  int worst_truth = -1;
+  std::vector<char> truth_flag(M, 0);
   if (p->truth_usable) {
+    std::vector<double> all;
     for (int i = 0; i < M; ++i)
-      if (cal.cameras[i].calibrated)
+      if (cal.cameras[i].calibrated) {
         terr[i] = (cal.cameras[i].cam_from_world.Center() - p->truth_centers[i]).norm();
+        all.push_back(terr[i]);
+      }
+    const double med = all.empty() ? 0 : Percentile(all, 0.5);
     for (int i = 0; i < M; ++i)
-      if (terr[i] > 1e-6 && (worst_truth < 0 || terr[i] > terr[worst_truth])) worst_truth = i;
+      truth_flag[i] = terr[i] > 0 && cal.cameras[i].has_position_std &&
+                      terr[i] > 3 * cal.cameras[i].position_std.norm() && terr[i] > 2 * med;
   }
   // Residual RMS per camera from the re-triangulation.
   std::vector<std::vector<double>> res(M);
@@ -1571,8 +1653,7 @@ void CameraTable(Page* p) {
   h += "<th>parent</th><th>flags</th></tr>\n";
   for (int i = 0; i < M; ++i) {
     const ReportCamera& c = cal.cameras[i];
-    const bool is_worst = std::find(worst.begin(), worst.end(), i) != worst.end();
-    std::string cls = !c.calibrated ? "uncal" : is_worst ? "worst" : "";
+    const std::string cls = !c.calibrated ? "uncal" : c.verdict != "pass" ? "worst" : "";
     h += "<tr" + (cls.empty() ? std::string() : " class=\"" + cls + "\"") + "><td><b>" +
          CamName(i) + "</b>" + (i == cal.reference_camera ? " (ref)" : "") + "</td>";
     h += c.calibrated ? "<td class=\"good\">calibrated</td>"
@@ -1608,7 +1689,7 @@ void CameraTable(Page* p) {
       const Eigen::Vector3d T = p->truth_centers[i];
       h += "<td class=\"num\">" + Fmt(T.x(), 3) + ", " + Fmt(T.y(), 3) + ", " + Fmt(T.z(), 3) +
            "</td>";
-      h += "<td class=\"num" + std::string(i == worst_truth ? " hot" : "") + "\">" +
+      h += "<td class=\"num" + std::string(truth_flag[i] ? " hot" : "") + "\">" +
            (terr[i] >= 0 ? Fmt(terr[i] * 1000, 3) : "&#8212;") + "</td>";
       if (!p->aligned_error.empty())
         h += "<td class=\"num\">" +
@@ -1617,11 +1698,10 @@ void CameraTable(Page* p) {
     h += "<td>" + (c.parent >= 0 ? CamName(c.parent) : c.parent == -1 ? "&#8212;" : "?") + "</td>";
     std::string flags;
     if (!c.calibrated) flags += "<span class=\"tag bad\">uncalibrated</span> ";
-    if (is_worst)
-      flags += "<span class=\"tag bad\">RMS &gt; " + Fmt(p->opt.worst_factor, 1) +
-               "&#215; median</span> ";
-    if (i == highest_rms) flags += "<span class=\"tag warn\">highest RMS</span> ";
-    if (i == worst_truth && M > 1) flags += "<span class=\"tag warn\">largest error</span> ";
+    if (c.calibrated && c.verdict != "pass")
+      flags += "<span class=\"tag " + std::string(c.verdict == "fail" ? "bad" : "warn") + "\">" +
+               Esc(c.verdict) + "</span> <span class=\"small\">" + Esc(c.next_step) + "</span> ";
+    if (truth_flag[i]) flags += "<span class=\"tag warn\">error &gt; 3&#963;</span> ";
     h += "<td>" + flags + "</td></tr>\n";
   }
   h += "</table></div>\n<p class=\"small\">Reprojection RMS is the RMS of the 2-D distance "
@@ -1630,9 +1710,10 @@ void CameraTable(Page* p) {
   if (p->has_rec)
     h += "&#8220;Re-triangulated&#8221; recomputes it here by triangulating the wand markers from "
          "the calibrated cameras (no labels), so it can differ slightly. ";
-  h += "Flagged: the highest RMS and the largest error against the truth; highlighted: any "
-       "camera whose RMS is above " +
-       Fmt(p->opt.worst_factor, 1) + "&#215; the median.";
+  h += "Flagged and highlighted: the cameras calibrate did not pass (its verdict: RMS against "
+       "the median relative to the noise, pairwise fits against the others'), and errors "
+       "against the truth above 3&#215; the camera's position &#963; and twice the median "
+       "error. A clean calibration has no flag.";
   if (p->truth_usable && cal.world_frame != "triangle")
     h += " Truth is expressed in the reference camera's true frame for the comparison.";
   h += "</p>\n";
@@ -2161,6 +2242,11 @@ table.data th, table.data td { border: 1px solid #dde3ea; padding: 4px 8px; }
 table.data th { background: #eef2f7; font-size: 12.5px; }
 table.data tr.uncal td { background: #fde8e8; }
 table.data tr.worst td { background: #fff4d6; }
+.verdict { padding: 8px 14px; margin: 4px 0 12px; border-radius: 4px; font-size: 15px; }
+.verdict.good { background: #e6f4ea; border-left: 6px solid #2e7d32; }
+.verdict.usable { background: #fff8e1; border-left: 6px solid #f0a020; }
+.verdict.poor { background: #fde8e8; border-left: 6px solid #c62828; }
+.verdict ol { margin: 6px 0 2px; font-size: 13.5px; }
 table.compact td { padding: 1px 8px; }
 table.matrix th, table.matrix td { border: 1px solid #dde3ea; padding: 2px 5px; font-size: 11.5px;
   text-align: right; font-variant-numeric: tabular-nums; }
@@ -2217,12 +2303,37 @@ bool DatasetMatchesCalibration(const ReportCalibration& calib, const Dataset& da
   return true;
 }
 
+namespace {
+
+// "vsncal report: <stage> (<seconds> s)" on stderr after each stage, when on.
+class Progress {
+ public:
+  explicit Progress(bool on) : on_(on), last_(std::chrono::steady_clock::now()) {}
+  void Done(const std::string& stage) {
+    const auto now = std::chrono::steady_clock::now();
+    if (on_)
+      std::fprintf(stderr, "vsncal report: %s (%.2f s)\n", stage.c_str(),
+                   std::chrono::duration<double>(now - last_).count());
+    last_ = now;
+  }
+  void Restart() { last_ = std::chrono::steady_clock::now(); }
+
+ private:
+  bool on_;
+  std::chrono::steady_clock::time_point last_;
+};
+
+}  // namespace
+
 std::string RenderReportHtml(const ReportInputs& in, const ReportOptions& opt) {
+  Progress progress(opt.progress);
   Page p(in, opt);
   PrepareTruth(&p);
   if (in.has_dataset) {
     p.rec = ReconstructForReport(in.calibration, in.dataset, opt);
     p.has_rec = !p.rec.residuals.empty();
+    progress.Done("re-triangulated " + std::to_string(p.rec.points.size()) + " wand markers in " +
+                  std::to_string(p.rec.frames_with_points) + " frames");
   }
   const std::string title = opt.title.empty() ? "vsncal calibration report" : opt.title;
   char when[64] = "";
@@ -2241,13 +2352,23 @@ std::string RenderReportHtml(const ReportInputs& in, const ReportOptions& opt) {
        "</a><a href=\"#histograms\">histograms</a><a href=\"#outliers\">outliers</a>" +
        std::string(opt.developer ? "<a href=\"#sweep\">noise sweep</a>" : "") + "</nav>\n<main>\n";
   Summary(&p);
+  progress.Done("summary: verdict " + (p.cal.verdict.empty() ? "poor" : p.cal.verdict));
   VisionGraphSection(&p);
+  progress.Done("vision graph");
   LayoutSection(&p);
+  progress.Done("camera layout");
   CameraTable(&p);
+  progress.Done("camera table");
   CameraImages(&p);
+  progress.Done("camera images (" + std::to_string(in.calibration.num_cameras) + ")");
   HistogramSection(&p);
+  progress.Done("histograms");
   OutlierSection(&p);
-  if (opt.developer) BenchSection(&p);
+  progress.Done("outliers");
+  if (opt.developer) {
+    BenchSection(&p);
+    progress.Done("noise sweep");
+  }
   h += "</main>\n</body>\n</html>\n";
   return h;
 }
@@ -2275,9 +2396,11 @@ std::string FindBenchJson() {
 
 bool WriteReport(const std::string& calibration_yaml, const std::string& dataset_dir,
                  const std::string& out_html, std::string* error, const ReportOptions& options) {
+  Progress progress(options.progress);
   ReportInputs in;
   in.calibration_path = calibration_yaml;
   if (!ReadCalibrationForReport(calibration_yaml, &in.calibration, error)) return false;
+  progress.Done("read " + calibration_yaml);
   if (!dataset_dir.empty()) {
     in.dataset_dir = dataset_dir;
     std::string why;
@@ -2287,6 +2410,8 @@ bool WriteReport(const std::string& calibration_yaml, const std::string& dataset
         return false;
       in.has_dataset = true;
       ReadTruthForReport(dataset_dir + "/truth", in.calibration.num_cameras, &in.truth, &in.notes);
+      progress.Done("read " + dataset_dir + " (" + std::to_string(in.dataset.blobs.size()) +
+                    " blobs)");
     } else {
       in.notes.push_back("dataset not used: " + why);
     }
@@ -2301,7 +2426,10 @@ bool WriteReport(const std::string& calibration_yaml, const std::string& dataset
     }
   }
   const std::string html = RenderReportHtml(in, options);
-  return AtomicWriteFile(out_html, html, error);
+  progress.Restart();
+  if (!AtomicWriteFile(out_html, html, error)) return false;
+  progress.Done("wrote " + out_html + " (" + std::to_string(html.size() / 1024) + " kB)");
+  return true;
 }
 
 }  // namespace vsn

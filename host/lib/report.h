@@ -21,6 +21,10 @@
 //                        outliers            Nx2 matrix (frame, camera), or a sequence of maps
 //                                            {frame, camera} (also rejected_outliers);
 //                                            num_outliers: 0 without the list means none
+//                        verdict (good/usable/poor), cam<i>/verdict (pass/warn/fail) and
+//                                            cam<i>/next_step: the page leads with them, worst
+//                                            cameras first (derived when missing: uncalibrated
+//                                            cameras fail, RMS above worst_factor x the median warns)
 //                        sigma_px, reprojection_rms_coord, num_wand_frames, num_observations,
 //                        num_partial_observations, wand_length_frames, triangle_names +
 //                        triangle_errors, triangle_rms_px, components: shown in the summary
@@ -61,6 +65,8 @@ struct ReportCamera {
   bool has_position_std = false;
   Eigen::Vector3d position_std = Eigen::Vector3d::Zero();  // metres, 1 sigma per axis
   int parent = -2;  // Dijkstra parent; -1 = root/unreachable; -2 = not in the file
+  std::string verdict;    // "pass", "warn" or "fail" (calibrate's; derived when not in the file)
+  std::string next_step;  // what to do about it ("" on pass)
 };
 
 struct ReportOutlier {
@@ -76,6 +82,8 @@ struct ReportCalibration {
   double reprojection_rms = -1;  // px; < 0 = missing
   double wand_length_rms = -1;   // metres (epsilon_d); < 0 = missing
   std::vector<ReportCamera> cameras;
+  std::string verdict;        // "good", "usable" or "poor" (CalibrationVerdict, calibration_io.h)
+  bool verdict_in_file = false;  // false: the file predates verdicts; derived from what it holds
   Eigen::MatrixXd pair_rms;       // MxM px, < 0 = INF; empty when missing
   Eigen::MatrixXi common_frames;  // MxM; empty when missing
   Eigen::MatrixXi pair_skipped;   // MxM, 1 = skipped by design (the partner limit); empty = none
@@ -116,10 +124,12 @@ struct ReportOptions {
   int kmeans_points = 300;           // k of the k-means++ selection drawn per camera
   double wand_gate = 0.1;            // wand-length errors: a frame's best point subset must
                                      // match the wand's shape within this times its length
-  double worst_factor = 1.5;         // flag cameras above this times the median
+  double worst_factor = 1.5;         // files without verdicts: warn on cameras above this
+                                     // times the median RMS
   std::string title;                 // page title; "" = "vsncal calibration report"
   bool developer = false;            // also the developer panels: the bench noise sweep and
                                      // the k-means++ selection rings (`--developer`)
+  bool progress = false;             // one line per stage on stderr ("vsncal report: ...")
 };
 
 // Residuals of the wand markers triangulated from the calibrated cameras.
