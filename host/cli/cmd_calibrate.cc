@@ -14,6 +14,7 @@
 #define VSN_HAVE_CAPTURE 1
 #endif
 #include "host/lib/dataset.h"
+#include "host/lib/dataset_check.h"
 #include "host/lib/interrupt.h"
 #include "host/lib/path_util.h"
 
@@ -222,6 +223,14 @@ int RunCalibrate(int argc, char** argv) {
       Usage(stderr);
       return 1;
     }
+    // The pre-flight check (vsncal check) first: its problems and warnings
+    // are printed; calibrate's own checks decide.
+    DatasetCheck check;
+    CheckDataset(dataset_dir, DatasetCheckOptions(), &check);
+    for (const auto& p : check.problems)
+      std::fprintf(stderr, "vsncal check: PROBLEM: %s\n", p.c_str());
+    for (const auto& w : check.warnings)
+      std::fprintf(stderr, "vsncal check: warning: %s\n", w.c_str());
     if (!ReadDataset(dataset_dir, &ds, &err)) {
       std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
       return 1;
