@@ -395,8 +395,9 @@ class Checker {
           ++out_->num_pairs_enough;
           parent[find(a)] = find(b);
         }
-    std::map<int, std::vector<int>> comp;
-    for (int c = 0; c < m; ++c) comp[find(c)].push_back(c);
+    std::map<int, std::vector<int>> comp;  // of the cameras with rows (the others are warned of)
+    for (int c = 0; c < m; ++c)
+      if (out_->rows_per_camera[c] > 0) comp[find(c)].push_back(c);
     for (auto& [root, members] : comp) out_->components.push_back(members);
     Line(Printf("pairs: %d of %d share >= %d whole-wand frames (enough for the pairwise stage)",
                 out_->num_pairs_enough, m * (m - 1) / 2, need));
