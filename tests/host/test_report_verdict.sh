@@ -87,6 +87,29 @@ check "bad cam3: only cam3's row highlighted" \
   [ "$(grep -c '<tr class="worst"><td><b>cam3</b>' "$T/bad.html")" -eq 1 ] &&
   [ "$(grep -c '<tr class="worst">' "$T/bad.html")" -eq 1 ]
 
+# ---- two bad cameras (cam3 +10 %, cam1 +7 %): listed worst first ----
+cp -r "$T/bad" "$T/two"
+awk '/^camera_matrix:/ {m = 1} m && /data: \[/ {sub(/\[ [0-9.e+-]+/, sprintf("[ %.10e", $3 * 1.07)); f = 1}
+  m && f && /^ +[0-9.e+-]+, [0-9.e+-]+, 0\., 0\., 1\. \]/ {sub(/^ +[0-9.e+-]+/, sprintf("       %.10e", $1 * 1.07)); m = 0}
+  {print}' "$T/clean/cameras/cam1.yaml" >"$T/two/cameras/cam1.yaml"
+"$BIN/vsncal" calibrate "$T/two" -o "$T/two.yaml" --quiet 2>"$T/err"
+cat "$T/err"
+v=$(verdicts "$T/two.yaml")
+echo "# verdicts: $v"
+check "two bad: cam1 and cam3 do not pass, the others do" \
+  awk -v v="$v" 'BEGIN {n = split(v, a, " "); exit !(n == 6 && a[1] == "pass" && a[2] != "pass" &&
+    a[3] == "pass" && a[4] != "pass" && a[5] == "pass" && a[6] == "pass")}'
+# The expected order from the file: failures first, then by camera RMS, highest first.
+want=$(awk '/^cam[0-9]+:/ {c = substr($1, 1, length($1) - 1)} c && $1 == "verdict:" {v[c] = $2}
+  c && $1 == "reprojection_rms:" {r[c] = $2}
+  END {for (c in v) if (v[c] != "pass") print (v[c] == "fail" ? 0 : 1), -r[c], c}' "$T/two.yaml" |
+  sort -k1,1n -k2,2g | awk '{printf "%s ", $3}')
+"$BIN/vsncal" report "$T/two.yaml" "$T/two" -o "$T/two.html" --quiet
+got=$(grep -o '<ol class="next">.*</ol>' "$T/two.html" | grep -o '<b>cam[0-9]*</b>' | tr -d '<>/b' |
+  awk '{printf "%s ", $1}')
+echo "# listed: $got (expected $want)"
+check "two bad: listed worst first" [ -n "$want" ] && [ "$got" = "$want" ]
+
 # ---- a file of before the verdict ----
 grep -v 'verdict: \|next_step: ' "$T/bad.yaml" >"$T/old.yaml"
 "$BIN/vsncal" evaluate "$T/old.yaml" "$T/bad/truth" >/dev/null 2>"$T/err"
