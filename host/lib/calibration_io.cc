@@ -104,7 +104,7 @@ std::string CalibrationToYaml(const CalibrationResult& r) {
     fs << "verdict" << (has ? r.verdict[c] : std::string(cc.calibrated ? "pass" : "fail"));
     fs << "next_step"
        << (c < static_cast<int>(r.next_step.size()) ? r.next_step[c]
-                                                      : std::string(cc.calibrated ? "" : cc.reason));
+                                                    : std::string(cc.calibrated ? "" : cc.reason));
     fs << "image_width" << cc.camera.width;
     fs << "image_height" << cc.camera.height;
     fs << "distortion_model" << CameraModelName(cc.camera.model);

@@ -371,7 +371,8 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
       }
       const cv::FileNode v = n["verdict"], ns = n["next_step"];
       if (v.isString()) rc.verdict = static_cast<std::string>(v);
-      if (rc.verdict != "" && rc.verdict != "pass" && rc.verdict != "warn" && rc.verdict != "fail") {
+      if (rc.verdict != "" && rc.verdict != "pass" && rc.verdict != "warn" &&
+          rc.verdict != "fail") {
         c.notes.push_back(CamName(i) + ".verdict '" + rc.verdict + "' is not pass, warn or fail");
         rc.verdict.clear();
       }
@@ -391,9 +392,10 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
     if (v.isString()) c.verdict = static_cast<std::string>(v);
     c.verdict_in_file = c.verdict == "good" || c.verdict == "usable" || c.verdict == "poor";
     if (!c.verdict_in_file) {
-      c.notes.push_back(c.verdict.empty() ? "no verdict in the file (written before verdicts): "
-                                            "derived here from the cameras' RMS"
-                                          : "verdict '" + c.verdict + "' is not good, usable or poor");
+      c.notes.push_back(c.verdict.empty()
+                            ? "no verdict in the file (written before verdicts): "
+                              "derived here from the cameras' RMS"
+                            : "verdict '" + c.verdict + "' is not good, usable or poor");
       c.verdict.clear();
     }
     std::string which;
@@ -752,9 +754,9 @@ ReportReconstruction ReconstructForReport(const ReportCalibration& calib, const 
       // markers merged into one blob belong to one point); what remains is
       // accepted while it keeps two cameras and half of its members.
       const size_t had = c.members.size();
-      c.members.erase(std::remove_if(c.members.begin(), c.members.end(),
-                                     [&](int m) { return used[m] != 0; }),
-                      c.members.end());
+      c.members.erase(
+          std::remove_if(c.members.begin(), c.members.end(), [&](int m) { return used[m] != 0; }),
+          c.members.end());
       if (c.members.size() < 2 || 2 * c.members.size() < had) continue;
       for (int m : c.members) used[m] = 1;
       const Eigen::Vector3d X = RefinePoint(geo, blobs, c.members, c.X);
@@ -1033,8 +1035,7 @@ struct Page {
   std::vector<std::string> notes;
   std::string html;
 
-  explicit Page(const ReportInputs& i, const ReportOptions& o)
-      : in(i), opt(o), cal(i.calibration) {
+  explicit Page(const ReportInputs& i, const ReportOptions& o) : in(i), opt(o), cal(i.calibration) {
     CompleteVerdicts(opt, &cal);
   }
 

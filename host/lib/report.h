@@ -24,7 +24,8 @@
 //                        verdict (good/usable/poor), cam<i>/verdict (pass/warn/fail) and
 //                                            cam<i>/next_step: the page leads with them, worst
 //                                            cameras first (derived when missing: uncalibrated
-//                                            cameras fail, RMS above worst_factor x the median warns)
+//                                            cameras fail, RMS above worst_factor x the median
+//                                            warns)
 //                        sigma_px, reprojection_rms_coord, num_wand_frames, num_observations,
 //                        num_partial_observations, wand_length_frames, triangle_names +
 //                        triangle_errors, triangle_rms_px, components: shown in the summary
@@ -82,8 +83,8 @@ struct ReportCalibration {
   double reprojection_rms = -1;  // px; < 0 = missing
   double wand_length_rms = -1;   // metres (epsilon_d); < 0 = missing
   std::vector<ReportCamera> cameras;
-  std::string verdict;        // "good", "usable" or "poor" (CalibrationVerdict, calibration_io.h)
-  bool verdict_in_file = false;  // false: the file predates verdicts; derived from what it holds
+  std::string verdict;  // "good", "usable" or "poor" (CalibrationVerdict, calibration_io.h)
+  bool verdict_in_file = false;   // false: the file predates verdicts; derived from what it holds
   Eigen::MatrixXd pair_rms;       // MxM px, < 0 = INF; empty when missing
   Eigen::MatrixXi common_frames;  // MxM; empty when missing
   Eigen::MatrixXi pair_skipped;   // MxM, 1 = skipped by design (the partner limit); empty = none
