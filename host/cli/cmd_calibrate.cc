@@ -42,8 +42,10 @@ void Usage(FILE* out) {
                "                         (the same optimum, slower: a baseline)\n"
                "  --quiet                no tables, no progress lines, only errors\n"
                "  --verbose              time per stage and solver reports on stderr\n"
-               "exit status: 0 every camera calibrated; 1 bad input or failure (nothing\n"
-               "written); 3 some cameras not calibrated (named; the file marks them).\n");
+               "exit status: 0 every camera calibrated and none failed its checks (verdict\n"
+               "good, or usable with warnings); 1 bad input or failure (nothing written);\n"
+               "3 some cameras not calibrated or failed (named; the file marks them) or the\n"
+               "verdict is poor.\n");
 }
 
 void PrintTables(const CalibrationResult& r) {
@@ -263,8 +265,20 @@ int RunCalibrate(int argc, char** argv) {
     PrintTables(result);
     std::printf("wrote %s\n", output.c_str());
   }
-  // The verdict: per camera pass / warn / fail with the next step.
-  bool failed = false;
+  // The verdict: good / usable / poor, per camera pass / warn / fail with
+  // the next step (the same in calibration.yaml and the report).
+  const std::string verdict = CalibrationVerdict(result);
+  if (!quiet) {
+    int n_pass = 0;
+    for (int c = 0; c < result.num_cameras; ++c)
+      n_pass += c < static_cast<int>(result.verdict.size()) && result.verdict[c] == "pass" &&
+                        result.cameras[c].calibrated
+                    ? 1
+                    : 0;
+    std::printf("verdict: %s (%d of %d cameras pass)\n", verdict.c_str(), n_pass,
+                result.num_cameras);
+  }
+  bool failed = verdict == "poor";
   for (int c = 0; c < result.num_cameras; ++c) {
     if (c >= static_cast<int>(result.verdict.size()) || result.verdict[c] == "pass") continue;
     failed = failed || result.verdict[c] == "fail";
