@@ -7,6 +7,7 @@
 #include <string>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/calibrate.h"
 #include "host/lib/calibration_io.h"
 #if __has_include("host/lib/capture.h")
@@ -44,8 +45,8 @@ void Usage(FILE* out) {
                "  --verbose              time per stage and solver reports on stderr\n"
                "exit status: 0 every camera calibrated and none failed its checks (verdict\n"
                "good, or usable with warnings); 1 bad input or failure (nothing written);\n"
-               "3 some cameras not calibrated or failed (named; the file marks them) or the\n"
-               "verdict is poor.\n");
+               "2 bad usage; 3 some cameras not calibrated or failed (named; the file marks\n"
+               "them) or the verdict is poor.\n");
 }
 
 void PrintTables(const CalibrationResult& r) {
@@ -96,87 +97,53 @@ int RunCalibrate(int argc, char** argv) {
   std::string dataset_dir, output, log_path, cameras_dir, wand_path;
   CalibrateOptions opt;
   bool quiet = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char* name) -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "vsncal calibrate: %s needs a value\n", name);
-        return nullptr;
-      }
-      return argv[++i];
-    };
-    if (a == "-h" || a == "--help") {
+  ArgParser args("vsncal calibrate", argc, argv);
+  while (args.Next()) {
+    std::string mode;
+    if (args.Is("-h", "--help")) {
       Usage(stdout);
-      return 0;
-    } else if (a == "-o" || a == "--output") {
-      const char* v = value("-o");
-      if (!v) return 1;
-      output = v;
-    } else if (a == "--ref") {
-      const char* v = value("--ref");
-      if (!v) return 1;
-      char* end = nullptr;
-      const long n = std::strtol(v, &end, 10);
-      if (!*v || *end || n < 0 || n > 100000) {
-        std::fprintf(stderr, "vsncal calibrate: --ref: '%s' is not a camera index\n", v);
-        return 1;
-      }
-      opt.reference_camera = static_cast<int>(n);
-    } else if (a == "--threads") {
-      const char* v = value("--threads");
-      if (!v) return 1;
-      opt.num_threads = std::max(1, std::atoi(v));
-    } else if (a == "--refine-intrinsics" || a.rfind("--refine-intrinsics=", 0) == 0) {
+      return kExitOk;
+    } else if (args.Is("-o", "--output")) {
+      if (!args.Value(&output)) return kExitUsage;
+    } else if (args.Is("--ref")) {
+      if (!args.Int(&opt.reference_camera, 0, 100000, "a camera index")) return kExitUsage;
+    } else if (args.Is("--threads")) {
+      if (!args.Int(&opt.num_threads, 1, 1024)) return kExitUsage;
+    } else if (args.Is("--refine-intrinsics")) {
       // An optional mode: focal | focal,center | center | distortion | all
       // (comma-separated); alone it means all.
-      std::string mode = a.size() > 19 ? a.substr(20) : "";
-      if (mode.empty() && i + 1 < argc && vsn::ParseIntrinsicsMask(argv[i + 1], nullptr))
-        mode = argv[++i];
-      if (mode.empty()) mode = "all";
-      if (!vsn::ParseIntrinsicsMask(mode, &opt.refine_intrinsics)) {
-        std::fprintf(stderr,
-                     "vsncal calibrate: --refine-intrinsics: '%s' is not focal, focal,center, "
-                     "all (or center, distortion)\n",
-                     mode.c_str());
-        return 2;
-      }
-    } else if (a == "--fallback-pairwise") {
+      if (!args.OptionalValue(
+              &mode, [](const std::string& m) { return vsn::ParseIntrinsicsMask(m, nullptr); }) ||
+          mode.empty())
+        mode = "all";
+      if (!vsn::ParseIntrinsicsMask(mode, &opt.refine_intrinsics))
+        return args.Usage("--refine-intrinsics: '" + mode +
+                          "' is not focal, focal,center, all (or center, distortion)");
+    } else if (args.Is("--fallback-pairwise")) {
       opt.fallback_pairwise = true;
-    } else if (a == "--ceres-ba") {
+    } else if (args.Is("--ceres-ba")) {
       opt.ceres_ba = true;
-    } else if (a == "--no-partial") {
+    } else if (args.Is("--no-partial")) {
       opt.use_partial = false;
-    } else if (a == "--quiet") {
+    } else if (args.Is("--quiet")) {
       quiet = true;
-    } else if (a == "--verbose") {
+    } else if (args.Is("--verbose")) {
       opt.verbose = true;
-    } else if (a == "--log") {
-      const char* v = value("--log");
-      if (!v) return 1;
-      log_path = v;
-    } else if (a == "--cameras") {
-      const char* v = value("--cameras");
-      if (!v) return 1;
-      cameras_dir = v;
-    } else if (a == "--wand") {
-      const char* v = value("--wand");
-      if (!v) return 1;
-      wand_path = v;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "vsncal calibrate: unknown option '%s'\n", a.c_str());
-      Usage(stderr);
-      return 1;
-    } else if (dataset_dir.empty()) {
-      dataset_dir = a;
+    } else if (args.Is("--log")) {
+      if (!args.Value(&log_path)) return kExitUsage;
+    } else if (args.Is("--cameras")) {
+      if (!args.Value(&cameras_dir)) return kExitUsage;
+    } else if (args.Is("--wand")) {
+      if (!args.Value(&wand_path)) return kExitUsage;
+    } else if (args.Positional() && dataset_dir.empty()) {
+      dataset_dir = args.arg();
     } else {
-      std::fprintf(stderr, "vsncal calibrate: unexpected argument '%s'\n", a.c_str());
-      return 1;
+      return args.Unknown();
     }
   }
+  if (args.failed()) return kExitUsage;
   if (output.empty()) {
-    std::fprintf(stderr, "vsncal calibrate: -o calibration.yaml is required\n");
-    Usage(stderr);
-    return 1;
+    return args.Usage("-o calibration.yaml is required");
   }
   std::vector<std::string> inputs = {log_path, wand_path, cameras_dir};
   if (!dataset_dir.empty())
@@ -192,12 +159,10 @@ int RunCalibrate(int argc, char** argv) {
   std::string err;
   if (!log_path.empty()) {
     if (!dataset_dir.empty()) {
-      std::fprintf(stderr, "vsncal calibrate: give a dataset folder or --log, not both\n");
-      return 1;
+      return args.Usage("give a dataset folder or --log, not both");
     }
     if (cameras_dir.empty() || wand_path.empty()) {
-      std::fprintf(stderr, "vsncal calibrate: --log needs --cameras DIR and --wand wand.yaml\n");
-      return 1;
+      return args.Usage("--log needs --cameras DIR and --wand wand.yaml");
     }
     std::vector<Camera> cameras;
     WandSpec wand;
@@ -221,9 +186,7 @@ int RunCalibrate(int argc, char** argv) {
 #endif
   } else {
     if (dataset_dir.empty()) {
-      std::fprintf(stderr, "vsncal calibrate: a dataset folder (or --log) is required\n");
-      Usage(stderr);
-      return 1;
+      return args.Usage("a dataset folder (or --log) is required");
     }
     // The pre-flight check (vsncal check) first: its problems and warnings
     // are printed; calibrate's own checks decide.
@@ -295,9 +258,9 @@ int RunCalibrate(int argc, char** argv) {
     if (result.components.size() > 1)
       std::fprintf(stderr, "vsncal calibrate: the vision graph is not connected: components %s\n",
                    DescribeComponents(result.components).c_str());
-    return 3;
+    return kExitPartly;
   }
-  return failed ? 3 : 0;
+  return failed ? kExitPartly : kExitOk;
 }
 
 const bool kRegistered = RegisterCommand(

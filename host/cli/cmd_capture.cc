@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/capture.h"
 #include "host/lib/dataset.h"
 #include "host/lib/io_util.h"
@@ -69,76 +70,58 @@ void PrintHelp(FILE* out) {
       "                       realtime clocks (board: boards synchronized by PTP/NTP)\n");
 }
 
-bool ParseDouble(const std::string& s, double* v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  *v = std::strtod(s.c_str(), &end);
-  return *end == '\0' && errno == 0 && std::isfinite(*v);
-}
-
 int RunCaptureCommand(int argc, char** argv) {
   std::string cameras_dir, wand_path, url, log_path, out_dir, keep_log, triangle_path;
   double duration = 0, fps = 0, window_ms = 250, min_frames = 200, min_pair = 30, min_cov = 0.3;
   bool quiet = false, have_url = false, board_clock = false, force = false;
-  auto usage = [](const std::string& msg) {
-    std::fprintf(stderr, "vsncal capture: %s (see --help)\n", msg.c_str());
-    return 2;
-  };
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string* v) {
-      if (i + 1 >= argc) return false;
-      *v = argv[++i];
-      return true;
-    };
-    auto number = [&](double* v, double lo) {
-      std::string s;
-      return value(&s) && ParseDouble(s, v) && *v >= lo;
-    };
-    if (a == "--help" || a == "-h") {
+  ArgParser args("vsncal capture", argc, argv);
+  auto usage = [&](const std::string& msg) { return args.Usage(msg); };
+  constexpr double kPos = ArgParser::kAboveZero, kInf = ArgParser::kInf;
+  while (args.Next()) {
+    std::string v;
+    if (args.Is("--help", "-h")) {
       PrintHelp(stdout);
-      return 0;
-    } else if (a == "--cameras") {
-      if (!value(&cameras_dir)) return usage("--cameras needs a folder");
-    } else if (a == "--wand") {
-      if (!value(&wand_path)) return usage("--wand needs a file");
-    } else if (a == "--lcm-url") {
-      if (!value(&url)) return usage("--lcm-url needs a URL");
+      return kExitOk;
+    } else if (args.Is("--cameras")) {
+      if (!args.Value(&cameras_dir, "a folder")) return kExitUsage;
+    } else if (args.Is("--wand")) {
+      if (!args.Value(&wand_path, "a file")) return kExitUsage;
+    } else if (args.Is("--lcm-url")) {
+      if (!args.Value(&url, "a URL")) return kExitUsage;
       have_url = true;
-    } else if (a == "--log") {
-      if (!value(&log_path)) return usage("--log needs a file");
-    } else if (a == "-o" || a == "--output") {
-      if (!value(&out_dir)) return usage("-o needs a folder");
-    } else if (a == "--keep-log") {
-      if (!value(&keep_log)) return usage("--keep-log needs a file");
-    } else if (a == "--triangle") {
-      if (!value(&triangle_path)) return usage("--triangle needs triangle.yaml");
-    } else if (a == "--duration") {
-      if (!number(&duration, 0) || duration <= 0) return usage("--duration needs seconds > 0");
-    } else if (a == "--fps") {
-      if (!number(&fps, 0) || fps <= 0 || fps > 10000) return usage("--fps needs 0 < F <= 10000");
-    } else if (a == "--window-ms") {
-      if (!number(&window_ms, 1) || window_ms > 60000) return usage("--window-ms needs 1..60000");
-    } else if (a == "--min-frames") {
-      if (!number(&min_frames, 1)) return usage("--min-frames needs N >= 1");
-    } else if (a == "--sync-clock") {
-      std::string v;
-      if (!value(&v) || (v != "receive" && v != "board"))
-        return usage("--sync-clock needs receive or board");
+    } else if (args.Is("--log")) {
+      if (!args.Value(&log_path, "a file")) return kExitUsage;
+    } else if (args.Is("-o", "--output")) {
+      if (!args.Value(&out_dir, "a folder")) return kExitUsage;
+    } else if (args.Is("--keep-log")) {
+      if (!args.Value(&keep_log, "a file")) return kExitUsage;
+    } else if (args.Is("--triangle")) {
+      if (!args.Value(&triangle_path, "triangle.yaml")) return kExitUsage;
+    } else if (args.Is("--duration")) {
+      if (!args.Double(&duration, kPos, kInf, "seconds > 0")) return kExitUsage;
+    } else if (args.Is("--fps")) {
+      if (!args.Double(&fps, kPos, 10000, "0 < F <= 10000")) return kExitUsage;
+    } else if (args.Is("--window-ms")) {
+      if (!args.Double(&window_ms, 1, 60000, "1..60000")) return kExitUsage;
+    } else if (args.Is("--min-frames")) {
+      if (!args.Double(&min_frames, 1, kInf, "N >= 1")) return kExitUsage;
+    } else if (args.Is("--sync-clock")) {
+      if (!args.Value(&v, "receive or board")) return kExitUsage;
+      if (v != "receive" && v != "board") return usage("--sync-clock needs receive or board");
       board_clock = v == "board";
-    } else if (a == "--min-coverage") {
-      if (!number(&min_cov, 0) || min_cov > 1) return usage("--min-coverage needs 0..1");
-    } else if (a == "--min-pair-frames") {
-      if (!number(&min_pair, 1)) return usage("--min-pair-frames needs N >= 1");
-    } else if (a == "--quiet" || a == "-q") {
+    } else if (args.Is("--min-coverage")) {
+      if (!args.Double(&min_cov, 0, 1, "0..1")) return kExitUsage;
+    } else if (args.Is("--min-pair-frames")) {
+      if (!args.Double(&min_pair, 1, kInf, "N >= 1")) return kExitUsage;
+    } else if (args.Is("--quiet", "-q")) {
       quiet = true;
-    } else if (a == "--force") {
+    } else if (args.Is("--force")) {
       force = true;
     } else {
-      return usage("unknown option '" + a + "'");
+      return args.Unknown();
     }
   }
+  if (args.failed()) return kExitUsage;
   const bool triangle = !triangle_path.empty();
   if (cameras_dir.empty()) return usage("--cameras is required");
   if (out_dir.empty()) return usage("-o is required");

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/dataset_check.h"
 
 namespace vsn {
@@ -24,29 +25,21 @@ void Usage(FILE* out) {
 int RunCheck(int argc, char** argv) {
   std::string dir;
   bool quiet = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
+  ArgParser args("vsncal check", argc, argv);
+  while (args.Next()) {
+    if (args.Is("-h", "--help")) {
       Usage(stdout);
-      return 0;
-    } else if (a == "--quiet") {
+      return kExitOk;
+    } else if (args.Is("--quiet")) {
       quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "vsncal check: unknown option '%s'\n", a.c_str());
-      Usage(stderr);
-      return 2;
-    } else if (dir.empty()) {
-      dir = a;
+    } else if (args.Positional() && dir.empty()) {
+      dir = args.arg();
     } else {
-      std::fprintf(stderr, "vsncal check: unexpected argument '%s'\n", a.c_str());
-      return 2;
+      return args.Unknown();
     }
   }
-  if (dir.empty()) {
-    std::fprintf(stderr, "vsncal check: a dataset folder is required\n");
-    Usage(stderr);
-    return 2;
-  }
+  if (args.failed()) return kExitUsage;
+  if (dir.empty()) return args.Usage("a dataset folder is required");
   DatasetCheck check;
   const bool ok = CheckDataset(dir, DatasetCheckOptions(), &check);
   for (size_t i = 0; i < check.lines.size(); ++i) {
@@ -54,7 +47,7 @@ int RunCheck(int argc, char** argv) {
     const bool flagged = line.rfind("PROBLEM: ", 0) == 0 || line.rfind("warning: ", 0) == 0;
     if (!quiet || flagged || i + 1 == check.lines.size()) std::printf("%s\n", line.c_str());
   }
-  return ok ? 0 : 1;
+  return ok ? kExitOk : kExitError;
 }
 
 const bool kRegistered = RegisterCommand(

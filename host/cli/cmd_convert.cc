@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/camera.h"
 
 namespace vsn {
@@ -38,19 +39,13 @@ std::string Exact(double v) {
   return buf;
 }
 
-bool ParseNumber(const std::string& text, double* out) {
-  if (text.empty()) return false;
-  char* end = nullptr;
-  *out = std::strtod(text.c_str(), &end);
-  return *end == '\0' && std::isfinite(*out);
-}
-
 bool ParseList(const std::string& text, std::vector<double>* values) {
   size_t start = 0;
   while (true) {
     const size_t comma = text.find(',', start);
     double v;
-    if (!ParseNumber(text.substr(start, comma == std::string::npos ? comma : comma - start), &v))
+    if (!ParseFiniteDouble(text.substr(start, comma == std::string::npos ? comma : comma - start),
+                           &v))
       return false;
     values->push_back(v);
     if (comma == std::string::npos) return true;
@@ -62,40 +57,33 @@ int RunConvert(int argc, char** argv) {
   std::string from_paper, size, output, input;
   bool to_paper = false;
   double paper_k1 = 1.0;
-  auto usage = [](const std::string& msg) {
-    std::fprintf(stderr, "vsncal convert: %s (see --help)\n", msg.c_str());
-    return 2;
-  };
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string* v) {
-      if (i + 1 >= argc) return false;
-      *v = argv[++i];
-      return true;
-    };
-    std::string v;
-    if (a == "--help" || a == "-h") {
+  ArgParser args("vsncal convert", argc, argv);
+  auto usage = [&](const std::string& msg) { return args.Usage(msg); };
+  while (args.Next()) {
+    if (args.Is("--help", "-h")) {
       PrintHelp(stdout);
-      return 0;
-    } else if (a == "--from-paper") {
-      if (!value(&from_paper)) return usage("--from-paper needs k1,k2,mu,mv,u0,v0,k3,k4,k5");
-    } else if (a == "--size") {
-      if (!value(&size)) return usage("--size needs WxH");
-    } else if (a == "-o" || a == "--output") {
-      if (!value(&output)) return usage("-o needs a file");
-    } else if (a == "--to-paper") {
+      return kExitOk;
+    } else if (args.Is("--from-paper")) {
+      if (!args.Value(&from_paper, "k1,k2,mu,mv,u0,v0,k3,k4,k5")) return kExitUsage;
+    } else if (args.Is("--size")) {
+      if (!args.Value(&size, "WxH")) return kExitUsage;
+    } else if (args.Is("-o", "--output")) {
+      if (!args.Value(&output, "a file")) return kExitUsage;
+    } else if (args.Is("--to-paper")) {
       to_paper = true;
-    } else if (a == "--paper-k1") {
-      if (!value(&v) || !ParseNumber(v, &paper_k1) || paper_k1 == 0)
-        return usage("--paper-k1 needs a non-zero number");
-    } else if (!a.empty() && a[0] == '-') {
-      return usage("unknown option '" + a + "'");
-    } else if (input.empty()) {
-      input = a;
-    } else {
+    } else if (args.Is("--paper-k1")) {
+      if (!args.Double(&paper_k1, -ArgParser::kInf, ArgParser::kInf, "a non-zero number"))
+        return kExitUsage;
+      if (paper_k1 == 0) return usage("--paper-k1 needs a non-zero number");
+    } else if (args.Positional() && input.empty()) {
+      input = args.arg();
+    } else if (args.Positional()) {
       return usage("more than one camera file given");
+    } else {
+      return args.Unknown();
     }
   }
+  if (args.failed()) return kExitUsage;
   if (from_paper.empty() == !to_paper)
     return usage("give either --from-paper LIST or FILE --to-paper");
 

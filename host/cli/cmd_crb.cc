@@ -6,6 +6,7 @@
 #include <string>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/crb.h"
 #include "host/lib/dataset.h"
 #include "host/lib/io_util.h"
@@ -39,51 +40,42 @@ int RunCrb(int argc, char** argv) {
   CrbFrames frames = CrbFrames::kFull;
   FreeIntrinsics free;
   bool use_points = true;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
+  ArgParser args("vsncal crb", argc, argv);
+  while (args.Next()) {
+    std::string v;
+    if (args.Is("-h", "--help")) {
       Usage(stdout);
-      return 0;
-    } else if (a == "--sigma" && i + 1 < argc) {
-      sigma = std::atof(argv[++i]);
-    } else if (a == "--ref" && i + 1 < argc) {
-      ref = std::atoi(argv[++i]);
-    } else if (a == "--all-frames") {
+      return kExitOk;
+    } else if (args.Is("--sigma")) {
+      if (!args.Double(&sigma, ArgParser::kAboveZero, ArgParser::kInf, "PX > 0")) return kExitUsage;
+    } else if (args.Is("--ref")) {
+      if (!args.Int(&ref, 0, 100000, "a camera index")) return kExitUsage;
+    } else if (args.Is("--all-frames")) {
       frames = CrbFrames::kAny;
-    } else if (a == "--frames" && i + 1 < argc) {
-      const std::string v = argv[++i];
+    } else if (args.Is("--frames")) {
+      if (!args.Value(&v, "full or any")) return kExitUsage;
       if (v == "full") {
         frames = CrbFrames::kFull;
       } else if (v == "any") {
         frames = CrbFrames::kAny;
       } else {
-        std::fprintf(stderr, "vsncal crb: --frames %s: expected full or any\n", v.c_str());
-        return 1;
+        return args.Usage("--frames " + v + ": expected full or any");
       }
-    } else if (a == "--free-intrinsics" && i + 1 < argc) {
-      const std::string v = argv[++i];
-      if (!ParseFreeIntrinsics(v, &free)) {
-        std::fprintf(stderr,
-                     "vsncal crb: --free-intrinsics %s: expected focal, focal,center or all\n",
-                     v.c_str());
-        return 1;
-      }
-    } else if (a == "--no-points") {
+    } else if (args.Is("--free-intrinsics")) {
+      if (!args.Value(&v, "focal, focal,center or all")) return kExitUsage;
+      if (!ParseFreeIntrinsics(v, &free))
+        return args.Usage("--free-intrinsics " + v + ": expected focal, focal,center or all");
+    } else if (args.Is("--no-points")) {
       use_points = false;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "vsncal crb: unknown option '%s'\n", a.c_str());
-      return 1;
-    } else if (dir.empty()) {
-      dir = a;
+    } else if (args.Positional() && dir.empty()) {
+      dir = args.arg();
     } else {
-      std::fprintf(stderr, "vsncal crb: unexpected argument '%s'\n", a.c_str());
-      return 1;
+      return args.Unknown();
     }
   }
-  if (dir.empty() || !(sigma > 0)) {
-    Usage(stderr);
-    return 1;
-  }
+  if (args.failed()) return kExitUsage;
+  if (dir.empty()) return args.Usage("a dataset folder is required");
+  if (!(sigma > 0)) return args.Usage("--sigma PX is required");
   Dataset ds;
   TruthFolder truth;
   std::string err;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/calibration_io.h"
 #include "host/lib/crb.h"
 #include "host/lib/io_util.h"
@@ -24,40 +25,35 @@ void Usage(FILE* out) {
       "the world frame; with reference_camera both are expressed in the reference\n"
       "camera's frame (--in-reference: always so). Exit status 4 when --max-error-mm is exceeded "
       "or a camera is\n"
-      "not calibrated.\n");
+      "not calibrated (1 bad input, 2 bad usage).\n");
 }
 
 int RunEvaluate(int argc, char** argv) {
   std::string calib_path, truth_dir, json_path;
   double max_error_mm = -1;
   bool in_reference = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
+  ArgParser args("vsncal evaluate", argc, argv);
+  while (args.Next()) {
+    if (args.Is("-h", "--help")) {
       Usage(stdout);
-      return 0;
-    } else if (a == "--max-error-mm" && i + 1 < argc) {
-      max_error_mm = std::atof(argv[++i]);
-    } else if (a == "--in-reference") {
+      return kExitOk;
+    } else if (args.Is("--max-error-mm")) {
+      if (!args.Double(&max_error_mm, 0, ArgParser::kInf, "X >= 0 (mm)")) return kExitUsage;
+    } else if (args.Is("--in-reference")) {
       in_reference = true;
-    } else if (a == "--json" && i + 1 < argc) {
-      json_path = argv[++i];
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "vsncal evaluate: unknown option '%s'\n", a.c_str());
-      return 1;
-    } else if (calib_path.empty()) {
-      calib_path = a;
-    } else if (truth_dir.empty()) {
-      truth_dir = a;
+    } else if (args.Is("--json")) {
+      if (!args.Value(&json_path, "a file")) return kExitUsage;
+    } else if (args.Positional() && calib_path.empty()) {
+      calib_path = args.arg();
+    } else if (args.Positional() && truth_dir.empty()) {
+      truth_dir = args.arg();
     } else {
-      std::fprintf(stderr, "vsncal evaluate: unexpected argument '%s'\n", a.c_str());
-      return 1;
+      return args.Unknown();
     }
   }
-  if (calib_path.empty() || truth_dir.empty()) {
-    Usage(stderr);
-    return 1;
-  }
+  if (args.failed()) return kExitUsage;
+  if (calib_path.empty() || truth_dir.empty())
+    return args.Usage("give calibration.yaml and TRUTH_DIR");
   CalibrationResult r;
   TruthFolder truth;
   std::string err;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/calibration_io.h"
 #include "host/lib/export_formats.h"
 #include "host/lib/path_util.h"
@@ -38,60 +39,57 @@ void PrintHelp(FILE* out) {
 }
 
 int RunExport(int argc, char** argv) {
-  auto usage = [](const std::string& msg) {
-    std::fprintf(stderr, "vsncal export: %s (see --help)\n", msg.c_str());
-    return 2;
-  };
+  ArgParser args("vsncal export", argc, argv);
+  auto usage = [&](const std::string& msg) { return args.Usage(msg); };
   std::string input, out, to;
   ExportOptions options;
   bool quiet = false, have_pair = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string* v) {
-      if (i + 1 >= argc) return false;
-      *v = argv[++i];
-      return true;
-    };
+  while (args.Next()) {
     std::string v;
-    if (a == "--help" || a == "-h") {
+    if (args.Is("--help", "-h")) {
       PrintHelp(stdout);
-      return 0;
-    } else if (a == "--to") {
-      if (!value(&to)) return usage(std::string("--to needs a format: ") + ExportFormatNames());
-    } else if (a == "-o" || a == "--output") {
-      if (!value(&out)) return usage("-o needs a file (a folder for ros)");
-    } else if (a == "--pair") {
+      return kExitOk;
+    } else if (args.Is("--to")) {
+      if (!args.Value(&to))
+        return usage(std::string("--to needs a format: ") + ExportFormatNames());
+    } else if (args.Is("-o", "--output")) {
+      if (!args.Value(&out, "a file (a folder for ros)")) return kExitUsage;
+    } else if (args.Is("--pair")) {
       int i1 = -1, i2 = -1, used = 0;
-      if (!value(&v) || std::sscanf(v.c_str(), "%d,%d%n", &i1, &i2, &used) != 2 ||
+      if (!args.Value(&v, "I,J: two different camera indices")) return kExitUsage;
+      if (std::sscanf(v.c_str(), "%d,%d%n", &i1, &i2, &used) != 2 ||
           used != static_cast<int>(v.size()) || i1 < 0 || i2 < 0 || i1 == i2)
         return usage("--pair needs I,J: two different camera indices");
       options.pair_first = i1;
       options.pair_second = i2;
       have_pair = true;
-    } else if (a == "--units") {
-      if (!value(&v) || (v != "m" && v != "mm")) return usage("--units: m or mm");
+    } else if (args.Is("--units")) {
+      if (!args.Value(&v, "m or mm")) return kExitUsage;
+      if (v != "m" && v != "mm") return usage("--units: m or mm");
       options.units_per_metre = v == "mm" ? 1000.0 : 1.0;
-    } else if (a == "--origin") {
-      if (!value(&v) || (v != "top-left" && v != "bottom-left"))
-        return usage("--origin: top-left or bottom-left");
+    } else if (args.Is("--origin")) {
+      if (!args.Value(&v, "top-left or bottom-left")) return kExitUsage;
+      if (v != "top-left" && v != "bottom-left") return usage("--origin: top-left or bottom-left");
       options.origin = v == "top-left" ? DltdvOrigin::kTopLeft : DltdvOrigin::kBottomLeft;
-    } else if (a == "--world-origin") {
+    } else if (args.Is("--world-origin")) {
       double x, y, z;
       int used = 0;
-      if (!value(&v) || std::sscanf(v.c_str(), "%lf,%lf,%lf%n", &x, &y, &z, &used) != 3 ||
+      if (!args.Value(&v, "X,Y,Z (metres)")) return kExitUsage;
+      if (std::sscanf(v.c_str(), "%lf,%lf,%lf%n", &x, &y, &z, &used) != 3 ||
           used != static_cast<int>(v.size()) || !std::isfinite(x + y + z))
         return usage("--world-origin needs X,Y,Z (metres)");
       options.world_origin = Eigen::Vector3d(x, y, z);
-    } else if (a == "--quiet") {
+    } else if (args.Is("--quiet")) {
       quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      return usage("unknown option '" + a + "'");
-    } else if (input.empty()) {
-      input = a;
-    } else {
+    } else if (args.Positional() && input.empty()) {
+      input = args.arg();
+    } else if (args.Positional()) {
       return usage("more than one calibration file given");
+    } else {
+      return args.Unknown();
     }
   }
+  if (args.failed()) return kExitUsage;
   if (input.empty()) return usage("give the calibration.yaml to export");
   if (to.empty()) return usage(std::string("--to is required: ") + ExportFormatNames());
   const auto format = ExportFormatFromName(to);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/dataset.h"
 #include "host/lib/interop_dltdv.h"
 #include "host/lib/io_util.h"
@@ -41,21 +42,12 @@ void PrintHelp(FILE* out) {
       "v = y - 1 (top-left) or v = height - y (bottom-left); see docs/interop.md.\n");
 }
 
-bool ParsePositive(const std::string& s, double* v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  *v = std::strtod(s.c_str(), &end);
-  return *end == '\0' && std::isfinite(*v) && *v > 0;
-}
-
 int RunImport(int argc, char** argv) {
-  auto usage = [](const std::string& msg) {
-    std::fprintf(stderr, "vsncal import: %s (see --help)\n", msg.c_str());
-    return 2;
-  };
+  ArgParser args("vsncal import", argc, argv, 2);
+  auto usage = [&](const std::string& msg) { return args.Usage(msg); };
   if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     PrintHelp(stdout);
-    return 0;
+    return kExitOk;
   }
   if (argc < 2) return usage("give a source format: dltdv");
   const std::string format = argv[1];
@@ -63,45 +55,41 @@ int RunImport(int argc, char** argv) {
   std::string xypts, profile, background, out_dir;
   DltdvImportOptions options;
   bool have_length = false, force = false, quiet = false;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string* v) {
-      if (i + 1 >= argc) return false;
-      *v = argv[++i];
-      return true;
-    };
+  while (args.Next()) {
     std::string v;
-    if (a == "--help" || a == "-h") {
+    if (args.Is("--help", "-h")) {
       PrintHelp(stdout);
-      return 0;
-    } else if (a == "--xypts") {
-      if (!value(&xypts)) return usage("--xypts needs a file");
-    } else if (a == "--profile") {
-      if (!value(&profile)) return usage("--profile needs a file");
-    } else if (a == "--background") {
-      if (!value(&background)) return usage("--background needs a file");
-    } else if (a == "--wand-length") {
-      if (!value(&v) || !ParsePositive(v, &options.wand_length))
-        return usage("--wand-length needs a length in metres > 0");
+      return kExitOk;
+    } else if (args.Is("--xypts")) {
+      if (!args.Value(&xypts, "a file")) return kExitUsage;
+    } else if (args.Is("--profile")) {
+      if (!args.Value(&profile, "a file")) return kExitUsage;
+    } else if (args.Is("--background")) {
+      if (!args.Value(&background, "a file")) return kExitUsage;
+    } else if (args.Is("--wand-length")) {
+      if (!args.Double(&options.wand_length, ArgParser::kAboveZero, ArgParser::kInf,
+                       "a length in metres > 0"))
+        return kExitUsage;
       have_length = true;
-    } else if (a == "--origin") {
-      if (!value(&v)) return usage("--origin needs top-left or bottom-left");
+    } else if (args.Is("--origin")) {
+      if (!args.Value(&v, "top-left or bottom-left")) return kExitUsage;
       if (v == "top-left")
         options.origin = DltdvOrigin::kTopLeft;
       else if (v == "bottom-left")
         options.origin = DltdvOrigin::kBottomLeft;
       else
         return usage("--origin '" + v + "': top-left or bottom-left");
-    } else if (a == "-o" || a == "--output") {
-      if (!value(&out_dir)) return usage("-o needs a folder");
-    } else if (a == "--force") {
+    } else if (args.Is("-o", "--output")) {
+      if (!args.Value(&out_dir, "a folder")) return kExitUsage;
+    } else if (args.Is("--force")) {
       force = true;
-    } else if (a == "--quiet") {
+    } else if (args.Is("--quiet")) {
       quiet = true;
     } else {
-      return usage("unknown option '" + a + "'");
+      return args.Unknown();
     }
   }
+  if (args.failed()) return kExitUsage;
   if (xypts.empty()) return usage("--xypts is required");
   if (profile.empty()) return usage("--profile is required");
   if (!have_length) return usage("--wand-length is required (metres)");

@@ -14,6 +14,7 @@
 #include <sys/stat.h>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/intrinsics.h"
 
 namespace vsn {
@@ -89,59 +90,48 @@ int RunIntrinsics(int argc, char** argv) {
   std::string output;
   std::vector<std::string> inputs;
   std::string error;
-  auto usage = [](const std::string& msg) {
-    std::fprintf(stderr, "vsncal intrinsics: %s (see --help)\n", msg.c_str());
-    return 2;
-  };
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char** v) {
-      if (i + 1 >= argc) return false;
-      *v = argv[++i];
-      return true;
-    };
-    const char* v = nullptr;
-    if (a == "--help" || a == "-h") {
+  ArgParser args("vsncal intrinsics", argc, argv);
+  auto usage = [&](const std::string& msg) { return args.Usage(msg); };
+  while (args.Next()) {
+    std::string v;
+    if (args.Is("--help", "-h")) {
       PrintHelp(stdout);
-      return 0;
-    } else if (a == "--board") {
-      if (!value(&v)) return usage("--board needs COLSxROWS");
+      return kExitOk;
+    } else if (args.Is("--board")) {
+      if (!args.Value(&v, "COLSxROWS")) return kExitUsage;
       const double square = board.square;
       if (!ParseBoardSize(v, &board, &error)) return usage(error);
       board.square = square;
       have_board = true;
-    } else if (a == "--square") {
-      if (!value(&v)) return usage("--square needs METRES");
-      char* end = nullptr;
-      board.square = std::strtod(v, &end);
-      if (*end || !(board.square > 0) || !std::isfinite(board.square))
-        return usage(std::string("--square '") + v + "' must be a positive length in metres");
-    } else if (a == "--model") {
-      if (!value(&v)) return usage("--model needs fisheye or plumb_bob");
+    } else if (args.Is("--square")) {
+      if (!args.Value(&v, "METRES")) return kExitUsage;
+      if (!ParseFiniteDouble(v, &board.square) || !(board.square > 0))
+        return usage("--square '" + v + "' must be a positive length in metres");
+    } else if (args.Is("--model")) {
+      if (!args.Value(&v, "fisheye or plumb_bob")) return kExitUsage;
       const auto m = CameraModelFromName(v);
-      if (!m) return usage(std::string("unknown model '") + v + "' (fisheye or plumb_bob)");
+      if (!m) return usage("unknown model '" + v + "' (fisheye or plumb_bob)");
       options.model = *m;
-    } else if (a == "--reject-ratio") {
-      if (!value(&v)) return usage("--reject-ratio needs a number");
-      char* end = nullptr;
-      options.reject_ratio = std::strtod(v, &end);
-      if (*end || !(options.reject_ratio > 1)) return usage("--reject-ratio must be > 1");
-    } else if (a == "--coverage") {
-      if (!value(&v)) return usage("--coverage needs CxR");
+    } else if (args.Is("--reject-ratio")) {
+      if (!args.Double(&options.reject_ratio, 1, ArgParser::kInf, "a number > 1"))
+        return kExitUsage;
+      if (!(options.reject_ratio > 1)) return usage("--reject-ratio must be > 1");
+    } else if (args.Is("--coverage")) {
+      if (!args.Value(&v, "CxR")) return kExitUsage;
       BoardSpec g;
       if (!ParseBoardSize(v, &g, &error) || g.cols > 64 || g.rows > 64)
-        return usage(std::string("--coverage '") + v + "' must be CxR, 2..64 each");
+        return usage("--coverage '" + v + "' must be CxR, 2..64 each");
       options.coverage_cols = g.cols;
       options.coverage_rows = g.rows;
-    } else if (a == "-o" || a == "--output") {
-      if (!value(&v)) return usage("-o needs a file");
-      output = v;
-    } else if (!a.empty() && a[0] == '-') {
-      return usage("unknown option '" + a + "'");
+    } else if (args.Is("-o", "--output")) {
+      if (!args.Value(&output, "a file")) return kExitUsage;
+    } else if (args.Positional()) {
+      inputs.push_back(args.arg());
     } else {
-      inputs.push_back(a);
+      return args.Unknown();
     }
   }
+  if (args.failed()) return kExitUsage;
   if (!have_board) return usage("--board COLSxROWS is required");
   if (!(board.square > 0)) return usage("--square METRES is required");
   if (output.empty()) return usage("-o FILE is required");

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/report.h"
 
 namespace vsn {
@@ -40,49 +41,39 @@ int RunReport(int argc, char** argv) {
   ReportOptions options;
   options.progress = true;
   bool quiet = false;
-  auto usage = [](const std::string& msg) {
-    std::fprintf(stderr, "vsncal report: %s (see --help)\n", msg.c_str());
-    return 2;
-  };
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string* v) {
-      if (i + 1 >= argc) return false;
-      *v = argv[++i];
-      return true;
-    };
-    std::string v;
-    if (a == "--help" || a == "-h") {
+  ArgParser args("vsncal report", argc, argv);
+  auto usage = [&](const std::string& msg) { return args.Usage(msg); };
+  while (args.Next()) {
+    if (args.Is("--help", "-h")) {
       PrintHelp(stdout);
-      return 0;
-    } else if (a == "-o" || a == "--output") {
-      if (!value(&output)) return usage(a + " needs a file");
-    } else if (a == "--quiet") {
+      return kExitOk;
+    } else if (args.Is("-o", "--output")) {
+      if (!args.Value(&output, "a file")) return kExitUsage;
+    } else if (args.Is("--quiet")) {
       quiet = true;
       options.progress = false;
-    } else if (a == "--developer") {
+    } else if (args.Is("--developer")) {
       options.developer = true;
-    } else if (a == "--bench") {
-      if (!value(&options.bench_json)) return usage(a + " needs a file");
+    } else if (args.Is("--bench")) {
+      if (!args.Value(&options.bench_json, "a file")) return kExitUsage;
       options.developer = true;
-    } else if (a == "--title") {
-      if (!value(&options.title)) return usage(a + " needs a text");
-    } else if (a == "--tolerance") {
-      char* end = nullptr;
-      if (!value(&v)) return usage(a + " needs a number");
-      options.match_tolerance_px = std::strtod(v.c_str(), &end);
-      if (*end != '\0' || !(options.match_tolerance_px > 0))
-        return usage(a + " needs a positive number of pixels");
-    } else if (!a.empty() && a[0] == '-') {
-      return usage("unknown option '" + a + "'");
-    } else if (calibration.empty()) {
-      calibration = a;
-    } else if (dataset.empty()) {
-      dataset = a;
+    } else if (args.Is("--title")) {
+      if (!args.Value(&options.title, "a text")) return kExitUsage;
+    } else if (args.Is("--tolerance")) {
+      if (!args.Double(&options.match_tolerance_px, ArgParser::kAboveZero, ArgParser::kInf,
+                       "a positive number of pixels"))
+        return kExitUsage;
+    } else if (args.Positional() && calibration.empty()) {
+      calibration = args.arg();
+    } else if (args.Positional() && dataset.empty()) {
+      dataset = args.arg();
+    } else if (args.Positional()) {
+      return usage("too many arguments ('" + args.arg() + "')");
     } else {
-      return usage("too many arguments ('" + a + "')");
+      return args.Unknown();
     }
   }
+  if (args.failed()) return kExitUsage;
   if (calibration.empty()) return usage("no calibration file given");
   if (output.empty()) return usage("no output file given (-o REPORT.html)");
   std::string error;

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "host/cli/command.h"
+#include "host/lib/args.h"
 #include "host/lib/calibration_io.h"
 #include "host/lib/io_util.h"
 #include "host/lib/lcm_input.h"
@@ -61,72 +62,53 @@ void PrintHelp(FILE* out) {
       "  --quiet            no summary line\n");
 }
 
-bool ParseDouble(const std::string& s, double* v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
-  *v = std::strtod(s.c_str(), &end);
-  return *end == '\0' && errno == 0 && std::isfinite(*v);
-}
-
 struct LcmDeleter {
   void operator()(lcm_t* l) const { lcm_destroy(l); }
 };
 
 int RunTrackCommand(int argc, char** argv) {
   std::string calib_path, url, log_path, publish_url, csv_path;
-  double duration = 0, fps = 0, window_ms = 250, confirm = 3, gate_px = 3;
+  double duration = 0, fps = 0, window_ms = 250, gate_px = 3;
+  int confirm = 3;
   bool quiet = false, have_url = false, have_publish = false, no_publish = false;
-  auto usage = [](const std::string& msg) {
-    std::fprintf(stderr, "vsncal track: %s (see --help)\n", msg.c_str());
-    return 2;
-  };
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](std::string* v) {
-      if (i + 1 >= argc) return false;
-      *v = argv[++i];
-      return true;
-    };
-    auto number = [&](double* v, double lo) {
-      std::string s;
-      return value(&s) && ParseDouble(s, v) && *v >= lo;
-    };
-    if (a == "--help" || a == "-h") {
+  ArgParser args("vsncal track", argc, argv);
+  auto usage = [&](const std::string& msg) { return args.Usage(msg); };
+  constexpr double kPos = ArgParser::kAboveZero, kInf = ArgParser::kInf;
+  while (args.Next()) {
+    if (args.Is("--help", "-h")) {
       PrintHelp(stdout);
-      return 0;
-    } else if (a == "--calib") {
-      if (!value(&calib_path)) return usage("--calib needs calibration.yaml");
-    } else if (a == "--lcm-url") {
-      if (!value(&url)) return usage("--lcm-url needs a URL");
+      return kExitOk;
+    } else if (args.Is("--calib")) {
+      if (!args.Value(&calib_path, "calibration.yaml")) return kExitUsage;
+    } else if (args.Is("--lcm-url")) {
+      if (!args.Value(&url, "a URL")) return kExitUsage;
       have_url = true;
-    } else if (a == "--log") {
-      if (!value(&log_path)) return usage("--log needs a file");
-    } else if (a == "--publish-url") {
-      if (!value(&publish_url)) return usage("--publish-url needs a URL");
+    } else if (args.Is("--log")) {
+      if (!args.Value(&log_path, "a file")) return kExitUsage;
+    } else if (args.Is("--publish-url")) {
+      if (!args.Value(&publish_url, "a URL")) return kExitUsage;
       have_publish = true;
-    } else if (a == "--no-publish") {
+    } else if (args.Is("--no-publish")) {
       no_publish = true;
-    } else if (a == "--csv") {
-      if (!value(&csv_path)) return usage("--csv needs a file");
-    } else if (a == "--duration") {
-      if (!number(&duration, 0) || duration <= 0) return usage("--duration needs seconds > 0");
-    } else if (a == "--fps") {
-      if (!number(&fps, 0) || fps <= 0 || fps > 10000) return usage("--fps needs 0 < F <= 10000");
-    } else if (a == "--window-ms") {
-      if (!number(&window_ms, 1) || window_ms > 60000) return usage("--window-ms needs 1..60000");
-    } else if (a == "--confirm") {
-      if (!number(&confirm, 1) || confirm > 1000 || confirm != std::floor(confirm))
-        return usage("--confirm needs an integer 1..1000");
-    } else if (a == "--gate-px") {
-      if (!number(&gate_px, 0) || gate_px <= 0 || gate_px > 100)
-        return usage("--gate-px needs 0 < PX <= 100");
-    } else if (a == "--quiet" || a == "-q") {
+    } else if (args.Is("--csv")) {
+      if (!args.Value(&csv_path, "a file")) return kExitUsage;
+    } else if (args.Is("--duration")) {
+      if (!args.Double(&duration, kPos, kInf, "seconds > 0")) return kExitUsage;
+    } else if (args.Is("--fps")) {
+      if (!args.Double(&fps, kPos, 10000, "0 < F <= 10000")) return kExitUsage;
+    } else if (args.Is("--window-ms")) {
+      if (!args.Double(&window_ms, 1, 60000, "1..60000")) return kExitUsage;
+    } else if (args.Is("--confirm")) {
+      if (!args.Int(&confirm, 1, 1000, "an integer 1..1000")) return kExitUsage;
+    } else if (args.Is("--gate-px")) {
+      if (!args.Double(&gate_px, kPos, 100, "0 < PX <= 100")) return kExitUsage;
+    } else if (args.Is("--quiet", "-q")) {
       quiet = true;
     } else {
-      return usage("unknown option '" + a + "'");
+      return args.Unknown();
     }
   }
+  if (args.failed()) return kExitUsage;
   if (calib_path.empty()) return usage("--calib is required");
   if (have_url && !log_path.empty()) return usage("give --lcm-url or --log, not both");
   if (have_publish && no_publish) return usage("give --publish-url or --no-publish, not both");
@@ -181,7 +163,7 @@ int RunTrackCommand(int argc, char** argv) {
   TrackStreamOptions opt;
   opt.sync.frame_period_us = fps > 0 ? 1e6 / fps : 0.0;
   opt.sync.window_us = window_ms * 1000.0;
-  opt.tracker.confirm_frames = static_cast<int>(confirm);
+  opt.tracker.confirm_frames = confirm;
   opt.tracker.epipolar_gate_px = gate_px;
   opt.tracker.reprojection_gate_px = gate_px;
   TrackStream stream(cameras, poses, usable, opt);
