@@ -12,6 +12,7 @@
 
 #include <unistd.h>
 
+#include "host/lib/args.h"
 #include "host/lib/dataset.h"
 #include "host/lib/interrupt.h"
 #include "host/lib/path_util.h"
@@ -51,28 +52,6 @@ const char kUsage[] =
     "  --quiet              no coverage summary\n"
     "  --help               this text\n"
     "  --version            the version\n";
-
-int Usage(const char* why) {
-  std::fprintf(stderr, "vsnsim: %s\n%s", why, kUsage);
-  return 2;
-}
-
-bool ParseInt(const char* s, long long lo, long long hi, long long* v) {
-  char* end = nullptr;
-  errno = 0;
-  const long long x = std::strtoll(s, &end, 10);
-  if (errno || *end || end == s || x < lo || x > hi) return false;
-  *v = x;
-  return true;
-}
-
-bool ParseDouble(const char* s, double* v) {
-  char* end = nullptr;
-  const double x = std::strtod(s, &end);
-  if (*end || end == s || !std::isfinite(x)) return false;
-  *v = x;
-  return true;
-}
 
 std::string StripSlash(std::string p) {
   while (p.size() > 1 && p.back() == '/') p.pop_back();
@@ -114,62 +93,57 @@ int main(int argc, char** argv) {
   double noise = -1, rate = -1;
   bool quiet = false, force = false;
   long long rigid_body = 0;  // markers of a rigid body (tools/vsnsim/rigid_body.h), 0 = wand
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char** v) {
-      if (i + 1 >= argc) return false;
-      *v = argv[++i];
-      return true;
-    };
-    const char* v = nullptr;
-    if (a == "--help" || a == "-h") {
+  vsn::ArgParser args("vsnsim", argc, argv);
+
+  while (args.Next()) {
+    if (args.Is("--help", "-h")) {
       std::fputs(kUsage, stdout);
-      return 0;
-    } else if (a == "--version") {
+      return vsn::kExitOk;
+    } else if (args.Is("--version")) {
       std::printf("vsnsim %s\n", VSN_VERSION);
-      return 0;
-    } else if (a == "--quiet") {
+      return vsn::kExitOk;
+    } else if (args.Is("--quiet")) {
       quiet = true;
-    } else if (a == "--force") {
+    } else if (args.Is("--force")) {
       force = true;
-    } else if (a == "--preset" || a == "--scene" || a == "--out" || a == "--log" ||
-               a == "--frames-dir" || a == "--publish" || a == "--write-scene") {
-      if (!value(&v)) return Usage((a + " needs a value").c_str());
-      if (a == "--preset") preset = v;
-      if (a == "--scene") scene_file = v;
-      if (a == "--out") out_dir = v;
-      if (a == "--log") log_file = v;
-      if (a == "--frames-dir") frames_dir = v;
-      if (a == "--publish") publish_url = v;
-      if (a == "--write-scene") write_scene = v;
-    } else if (a == "--seed") {
-      if (!value(&v) || !ParseInt(v, 0, (1LL << 53), &seed))
-        return Usage("--seed needs an integer >= 0");
-    } else if (a == "--frames") {
-      if (!value(&v) || !ParseInt(v, 0, 10000000, &frames)) return Usage("--frames needs 0..10^7");
-    } else if (a == "--render-first") {
-      if (!value(&v) || !ParseInt(v, 0, 10000000, &render_first))
-        return Usage("--render-first needs an integer >= 0");
-    } else if (a == "--render-count") {
-      if (!value(&v) || !ParseInt(v, -1, 10000000, &render_count))
-        return Usage("--render-count needs an integer >= -1");
-    } else if (a == "--noise") {
-      if (!value(&v) || !ParseDouble(v, &noise) || noise < 0)
-        return Usage("--noise needs a number >= 0");
-    } else if (a == "--rate") {
-      if (!value(&v) || !ParseDouble(v, &rate) || rate < 0)
-        return Usage("--rate needs a number >= 0");
-    } else if (a == "--rigid-body") {
-      if (!value(&v) || !ParseInt(v, 1, 40, &rigid_body)) return Usage("--rigid-body needs 1..40");
+    } else if (args.Is("--preset")) {
+      if (!args.Value(&preset)) return vsn::kExitUsage;
+    } else if (args.Is("--scene")) {
+      if (!args.Value(&scene_file)) return vsn::kExitUsage;
+    } else if (args.Is("--out")) {
+      if (!args.Value(&out_dir)) return vsn::kExitUsage;
+    } else if (args.Is("--log")) {
+      if (!args.Value(&log_file)) return vsn::kExitUsage;
+    } else if (args.Is("--frames-dir")) {
+      if (!args.Value(&frames_dir)) return vsn::kExitUsage;
+    } else if (args.Is("--publish")) {
+      if (!args.Value(&publish_url)) return vsn::kExitUsage;
+    } else if (args.Is("--write-scene")) {
+      if (!args.Value(&write_scene)) return vsn::kExitUsage;
+    } else if (args.Is("--seed")) {
+      if (!args.Int(&seed, 0, (1LL << 53), "an integer >= 0")) return vsn::kExitUsage;
+    } else if (args.Is("--frames")) {
+      if (!args.Int(&frames, 0, 10000000, "0..10^7")) return vsn::kExitUsage;
+    } else if (args.Is("--render-first")) {
+      if (!args.Int(&render_first, 0, 10000000, "an integer >= 0")) return vsn::kExitUsage;
+    } else if (args.Is("--render-count")) {
+      if (!args.Int(&render_count, -1, 10000000, "an integer >= -1")) return vsn::kExitUsage;
+    } else if (args.Is("--noise")) {
+      if (!args.Double(&noise, 0, vsn::ArgParser::kInf, "a number >= 0")) return vsn::kExitUsage;
+    } else if (args.Is("--rate")) {
+      if (!args.Double(&rate, 0, vsn::ArgParser::kInf, "a number >= 0")) return vsn::kExitUsage;
+    } else if (args.Is("--rigid-body")) {
+      if (!args.Int(&rigid_body, 1, 40, "1..40")) return vsn::kExitUsage;
     } else {
-      return Usage(("unknown argument '" + a + "'").c_str());
+      return args.Unknown();
     }
   }
+  if (args.failed()) return vsn::kExitUsage;
   if (!preset.empty() && !scene_file.empty())
-    return Usage("--preset and --scene exclude each other");
+    return args.Usage("--preset and --scene exclude each other");
   if (out_dir.empty() && log_file.empty() && frames_dir.empty() && publish_url.empty() &&
       write_scene.empty())
-    return Usage("nothing to do: give --out, --log, --frames-dir, --publish or --write-scene");
+    return args.Usage("nothing to do: give --out, --log, --frames-dir, --publish or --write-scene");
 
   if (!out_dir.empty() && rigid_body == 0) {
     const std::vector<std::string> there = vsn::ListFolder(out_dir);
