@@ -50,8 +50,8 @@ int RunExport(int argc, char** argv) {
       PrintHelp(stdout);
       return kExitOk;
     } else if (args.Is("--to")) {
-      if (!args.Value(&to))
-        return usage(std::string("--to needs a format: ") + ExportFormatNames());
+      const std::string need = std::string("a format: ") + ExportFormatNames();
+      if (!args.Value(&to, need.c_str())) return kExitUsage;
     } else if (args.Is("-o", "--output")) {
       if (!args.Value(&out, "a file (a folder for ros)")) return kExitUsage;
     } else if (args.Is("--pair")) {
