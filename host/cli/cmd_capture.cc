@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "host/cli/command.h"
+#include "host/cli/stream_args.h"
 #include "host/lib/args.h"
 #include "host/lib/capture.h"
 #include "host/lib/dataset.h"
@@ -71,12 +72,14 @@ void PrintHelp(FILE* out) {
 }
 
 int RunCaptureCommand(int argc, char** argv) {
-  std::string cameras_dir, wand_path, url, log_path, out_dir, keep_log, triangle_path;
-  double duration = 0, fps = 0, window_ms = 250, min_frames = 200, min_pair = 30, min_cov = 0.3;
-  bool quiet = false, have_url = false, board_clock = false, force = false;
+  std::string cameras_dir, wand_path, out_dir, keep_log, triangle_path;
+  double min_frames = 200, min_pair = 30, min_cov = 0.3;
+  bool quiet = false, board_clock = false, force = false;
   ArgParser args("vsncal capture", argc, argv);
   auto usage = [&](const std::string& msg) { return args.Usage(msg); };
-  constexpr double kPos = ArgParser::kAboveZero, kInf = ArgParser::kInf;
+  StreamArgs source;  // --lcm-url, --log, --duration, --fps, --window-ms
+  constexpr double kInf = ArgParser::kInf;
+  bool taken = true;
   while (args.Next()) {
     std::string v;
     if (args.Is("--help", "-h")) {
@@ -86,23 +89,12 @@ int RunCaptureCommand(int argc, char** argv) {
       if (!args.Value(&cameras_dir, "a folder")) return kExitUsage;
     } else if (args.Is("--wand")) {
       if (!args.Value(&wand_path, "a file")) return kExitUsage;
-    } else if (args.Is("--lcm-url")) {
-      if (!args.Value(&url, "a URL")) return kExitUsage;
-      have_url = true;
-    } else if (args.Is("--log")) {
-      if (!args.Value(&log_path, "a file")) return kExitUsage;
     } else if (args.Is("-o", "--output")) {
       if (!args.Value(&out_dir, "a folder")) return kExitUsage;
     } else if (args.Is("--keep-log")) {
       if (!args.Value(&keep_log, "a file")) return kExitUsage;
     } else if (args.Is("--triangle")) {
       if (!args.Value(&triangle_path, "triangle.yaml")) return kExitUsage;
-    } else if (args.Is("--duration")) {
-      if (!args.Double(&duration, kPos, kInf, "seconds > 0")) return kExitUsage;
-    } else if (args.Is("--fps")) {
-      if (!args.Double(&fps, kPos, 10000, "0 < F <= 10000")) return kExitUsage;
-    } else if (args.Is("--window-ms")) {
-      if (!args.Double(&window_ms, 1, 60000, "1..60000")) return kExitUsage;
     } else if (args.Is("--min-frames")) {
       if (!args.Double(&min_frames, 1, kInf, "N >= 1")) return kExitUsage;
     } else if (args.Is("--sync-clock")) {
@@ -113,6 +105,8 @@ int RunCaptureCommand(int argc, char** argv) {
       if (!args.Double(&min_cov, 0, 1, "0..1")) return kExitUsage;
     } else if (args.Is("--min-pair-frames")) {
       if (!args.Double(&min_pair, 1, kInf, "N >= 1")) return kExitUsage;
+    } else if (source.Take(&args, &taken)) {
+      if (!taken) return kExitUsage;
     } else if (args.Is("--quiet", "-q")) {
       quiet = true;
     } else if (args.Is("--force")) {
@@ -125,7 +119,7 @@ int RunCaptureCommand(int argc, char** argv) {
   const bool triangle = !triangle_path.empty();
   if (cameras_dir.empty()) return usage("--cameras is required");
   if (out_dir.empty()) return usage("-o is required");
-  if (have_url && !log_path.empty()) return usage("give --lcm-url or --log, not both");
+  if (source.Check(args) != kExitOk) return kExitUsage;
   // The triangle needs no wand: the folder's wand.yaml is kept (or none).
   if (wand_path.empty() && triangle && FileExists(out_dir + "/wand.yaml"))
     wand_path = out_dir + "/wand.yaml";
@@ -139,9 +133,10 @@ int RunCaptureCommand(int argc, char** argv) {
   if (!triangle && (SamePath(cameras_dir, out_dir) || SamePath(cameras_dir, out_dir + "/cameras")))
     return refuse("-o " + out_dir + " is the --cameras folder " + cameras_dir +
                   " (capture rewrites cameras/ in it): write the capture to another folder");
-  if (!log_path.empty() &&
-      (SamePath(log_path, keep_log) || (!triangle && (SamePath(log_path, out_dir + "/blobs.csv")))))
-    return refuse("the input log " + log_path + " is also an output");
+  if (!source.log_path.empty() &&
+      (SamePath(source.log_path, keep_log) ||
+       (!triangle && (SamePath(source.log_path, out_dir + "/blobs.csv")))))
+    return refuse("the input log " + source.log_path + " is also an output");
   static const char* kWandOwned[] = {"blobs.csv", "wand.yaml", "triangle.csv", "triangle.yaml",
                                      "points.csv"};
   static const char* kTriangleOwned[] = {"triangle.csv", "triangle.yaml"};
@@ -181,7 +176,7 @@ int RunCaptureCommand(int argc, char** argv) {
   }
   // An input inside the folder is never removed.
   auto is_input = [&](const std::string& f) {
-    return SamePath(f, log_path) || SamePath(f, wand_path) || SamePath(f, triangle_path) ||
+    return SamePath(f, source.log_path) || SamePath(f, wand_path) || SamePath(f, triangle_path) ||
            PathInside(f, cam_dir);
   };
   auto remove_owned = [&](const std::string& f) {
@@ -199,24 +194,23 @@ int RunCaptureCommand(int argc, char** argv) {
   }
 
   opt.triangle = triangle;
-  opt.sync.frame_period_us = fps > 0 ? 1e6 / fps : 0.0;
-  opt.sync.window_us = window_ms * 1000.0;
+  source.ApplyTo(&opt.sync);
   opt.min_wand_frames = static_cast<int>(min_frames);
   opt.min_pair_frames = static_cast<int>(min_pair);
   opt.min_coverage = min_cov;
   opt.sync.anchor_clock = board_clock ? AnchorClock::kBoard : AnchorClock::kReceive;
 
   CaptureRun run;
-  run.live = log_path.empty();
-  run.url = run.live ? url : LogUrl(log_path);
-  if (!run.live && !FileExists(log_path)) {
-    std::fprintf(stderr, "vsncal capture: %s: no such log\n", log_path.c_str());
+  run.live = source.log_path.empty();
+  run.url = run.live ? source.url : LogUrl(source.log_path);
+  if (!run.live && !FileExists(source.log_path)) {
+    std::fprintf(stderr, "vsncal capture: %s: no such log\n", source.log_path.c_str());
     return 1;
   }
   run.keep_log_path = keep_log;
   if (run.live && keep_log.empty())
     run.keep_log_path = out_dir + (triangle ? "/triangle.lcmlog" : "/capture.lcmlog");
-  run.duration_s = duration;
+  run.duration_s = source.duration;
   run.stop = &g_stop;
   const bool tty = isatty(STDOUT_FILENO) != 0;
   if (!quiet) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "host/cli/command.h"
+#include "host/cli/stream_args.h"
 #include "host/lib/args.h"
 #include "host/lib/calibration_io.h"
 #include "host/lib/io_util.h"
@@ -67,24 +68,21 @@ struct LcmDeleter {
 };
 
 int RunTrackCommand(int argc, char** argv) {
-  std::string calib_path, url, log_path, publish_url, csv_path;
-  double duration = 0, fps = 0, window_ms = 250, gate_px = 3;
+  std::string calib_path, publish_url, csv_path;
+  double gate_px = 3;
   int confirm = 3;
-  bool quiet = false, have_url = false, have_publish = false, no_publish = false;
+  bool quiet = false, have_publish = false, no_publish = false;
   ArgParser args("vsncal track", argc, argv);
   auto usage = [&](const std::string& msg) { return args.Usage(msg); };
-  constexpr double kPos = ArgParser::kAboveZero, kInf = ArgParser::kInf;
+  StreamArgs source;  // --lcm-url, --log, --duration, --fps, --window-ms
+  constexpr double kPos = ArgParser::kAboveZero;
+  bool taken = true;
   while (args.Next()) {
     if (args.Is("--help", "-h")) {
       PrintHelp(stdout);
       return kExitOk;
     } else if (args.Is("--calib")) {
       if (!args.Value(&calib_path, "calibration.yaml")) return kExitUsage;
-    } else if (args.Is("--lcm-url")) {
-      if (!args.Value(&url, "a URL")) return kExitUsage;
-      have_url = true;
-    } else if (args.Is("--log")) {
-      if (!args.Value(&log_path, "a file")) return kExitUsage;
     } else if (args.Is("--publish-url")) {
       if (!args.Value(&publish_url, "a URL")) return kExitUsage;
       have_publish = true;
@@ -92,16 +90,12 @@ int RunTrackCommand(int argc, char** argv) {
       no_publish = true;
     } else if (args.Is("--csv")) {
       if (!args.Value(&csv_path, "a file")) return kExitUsage;
-    } else if (args.Is("--duration")) {
-      if (!args.Double(&duration, kPos, kInf, "seconds > 0")) return kExitUsage;
-    } else if (args.Is("--fps")) {
-      if (!args.Double(&fps, kPos, 10000, "0 < F <= 10000")) return kExitUsage;
-    } else if (args.Is("--window-ms")) {
-      if (!args.Double(&window_ms, 1, 60000, "1..60000")) return kExitUsage;
     } else if (args.Is("--confirm")) {
       if (!args.Int(&confirm, 1, 1000, "an integer 1..1000")) return kExitUsage;
     } else if (args.Is("--gate-px")) {
       if (!args.Double(&gate_px, kPos, 100, "0 < PX <= 100")) return kExitUsage;
+    } else if (source.Take(&args, &taken)) {
+      if (!taken) return kExitUsage;
     } else if (args.Is("--quiet", "-q")) {
       quiet = true;
     } else {
@@ -110,7 +104,7 @@ int RunTrackCommand(int argc, char** argv) {
   }
   if (args.failed()) return kExitUsage;
   if (calib_path.empty()) return usage("--calib is required");
-  if (have_url && !log_path.empty()) return usage("give --lcm-url or --log, not both");
+  if (source.Check(args) != kExitOk) return kExitUsage;
   if (have_publish && no_publish) return usage("give --publish-url or --no-publish, not both");
 
   std::string error;
@@ -133,16 +127,16 @@ int RunTrackCommand(int argc, char** argv) {
     std::fprintf(stderr, "vsncal track: %s: fewer than 2 calibrated cameras\n", calib_path.c_str());
     return 1;
   }
-  const bool live = log_path.empty();
-  if (!live && !FileExists(log_path)) {
-    std::fprintf(stderr, "vsncal track: %s: no such log\n", log_path.c_str());
+  const bool live = source.log_path.empty();
+  if (!live && !FileExists(source.log_path)) {
+    std::fprintf(stderr, "vsncal track: %s: no such log\n", source.log_path.c_str());
     return 1;
   }
 
   // Output: LCM (the live URL by default), CSV (temporary file, renamed at the end).
   std::unique_ptr<lcm_t, LcmDeleter> out_lcm;
   if (!no_publish && (live || have_publish)) {
-    const std::string u = have_publish ? publish_url : url;
+    const std::string u = have_publish ? publish_url : source.url;
     out_lcm.reset(lcm_create(u.empty() ? nullptr : u.c_str()));
     if (!out_lcm) {
       std::fprintf(stderr, "vsncal track: cannot open LCM URL '%s' for publishing\n", u.c_str());
@@ -161,8 +155,7 @@ int RunTrackCommand(int argc, char** argv) {
   }
 
   TrackStreamOptions opt;
-  opt.sync.frame_period_us = fps > 0 ? 1e6 / fps : 0.0;
-  opt.sync.window_us = window_ms * 1000.0;
+  source.ApplyTo(&opt.sync);
   opt.tracker.confirm_frames = confirm;
   opt.tracker.epipolar_gate_px = gate_px;
   opt.tracker.reprojection_gate_px = gate_px;
@@ -186,7 +179,7 @@ int RunTrackCommand(int argc, char** argv) {
   LcmInput input;
   input.on_frame = [&](const CameraFrame& f) { stream.Add(f); };
   LcmInputOptions in_opt;
-  in_opt.url = live ? url : LogUrl(log_path);
+  in_opt.url = live ? source.url : LogUrl(source.log_path);
   if (!input.Open(in_opt, cameras, &error)) {
     std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
     return 1;
@@ -205,11 +198,11 @@ int RunTrackCommand(int argc, char** argv) {
     if (r < 0) break;
     if (r == 0 && live) stream.Advance(LiveClockUs());
     if (input.last_recv_us() && !first_recv) first_recv = input.last_recv_us();
-    if (duration > 0) {
+    if (source.duration > 0) {
       const double secs =
           live ? std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
                : (input.last_recv_us() - first_recv) * 1e-6;
-      if (secs >= duration) break;
+      if (secs >= source.duration) break;
     }
   }
   stream.Flush();
@@ -235,7 +228,8 @@ int RunTrackCommand(int argc, char** argv) {
         is.Bad() ? " (last: " : "", is.Bad() ? (is.last_bad + ")").c_str() : "",
         is.log_bad_spans ? "; " : "", LogDamageText(is).c_str());
   else if (is.log_bad_spans)
-    std::fprintf(stderr, "vsncal track: %s: %s\n", log_path.c_str(), LogDamageText(is).c_str());
+    std::fprintf(stderr, "vsncal track: %s: %s\n", source.log_path.c_str(),
+                 LogDamageText(is).c_str());
   if (publish_errors) {
     std::fprintf(stderr, "vsncal track: %lld messages could not be published\n",
                  static_cast<long long>(publish_errors));
