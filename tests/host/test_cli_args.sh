@@ -54,7 +54,6 @@ while IFS='|' read -r cmd prefix numopt numval valopt flag; do
   fi
   if [ -n "$numopt" ]; then
     usage_error "$cmd $numopt $numval: exit 2, named" "$numopt" "${run[@]}" "${pre[@]}" "$numopt" "$numval"
-    usage_error "$cmd $numopt=$numval: exit 2, named" "$numopt" "${run[@]}" "${pre[@]}" "$numopt=$numval"
   fi
   if [ -n "$valopt" ]; then
     usage_error "$cmd $valopt without its value: exit 2, named" "$valopt needs" \
@@ -78,6 +77,8 @@ EOF
 # Numbers are whole and in range; the messages say what was wrong.
 usage_error "calibrate --threads 2x: not an integer" "--threads: '2x' is not an integer" \
   "$V" calibrate DS -o "$T/c.yaml" --threads 2x
+usage_error "calibrate --threads=x: the = form, checked the same" "--threads: 'x' is not an integer" \
+  "$V" calibrate DS -o "$T/c.yaml" --threads=x
 usage_error "calibrate --ref -1: out of range" "--ref needs a camera index" \
   "$V" calibrate DS -o "$T/c.yaml" --ref -1
 usage_error "track --confirm 2.5: not an integer" "--confirm: '2.5' is not an integer" \
