@@ -23,30 +23,31 @@ namespace vsn {
 namespace {
 
 void Usage(FILE* out) {
-  std::fprintf(out,
-               "usage: vsncal calibrate DATASET_DIR -o calibration.yaml [options]\n"
-               "       vsncal calibrate --log FILE.lcmlog --cameras DIR --wand wand.yaml\n"
-               "                        -o calibration.yaml [options]\n\n"
-               "Calibrates every camera's pose from the wand frames (pairwise essential\n"
-               "matrices, vision graph + Dijkstra, global bundle adjustment) and fixes the\n"
-               "world frame with the floor triangle when the dataset has one.\n\n"
-               "options:\n"
-               "  -o, --output FILE      calibration.yaml to write (required)\n"
-               "  --ref N                reference camera (default 0)\n"
-               "  --refine-intrinsics [MODE]  also refine intrinsics in the final pass, with a prior\n"
-               "                         at the given values: focal (fx, fy), focal,center,\n"
-               "                         all (the default: focal, centre and distortion)\n"
-               "  --threads N            threads of the pairwise stage and the BA (default 2)\n"
-               "  --no-partial           do not use partially seen wands\n"
-               "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
-               "  --ceres-ba             global BA by Ceres (SPARSE_SCHUR) instead of vsn's LM\n"
-               "                         (the same optimum, slower: a baseline)\n"
-               "  --quiet                no tables, no progress lines, only errors\n"
-               "  --verbose              time per stage and solver reports on stderr\n"
-               "exit status: 0 every camera calibrated and none failed its checks (verdict\n"
-               "good, or usable with warnings); 1 bad input or failure (nothing written);\n"
-               "2 bad usage; 3 some cameras not calibrated or failed (named; the file marks\n"
-               "them) or the verdict is poor.\n");
+  std::fprintf(
+      out,
+      "usage: vsncal calibrate DATASET_DIR -o calibration.yaml [options]\n"
+      "       vsncal calibrate --log FILE.lcmlog --cameras DIR --wand wand.yaml\n"
+      "                        -o calibration.yaml [options]\n\n"
+      "Calibrates every camera's pose from the wand frames (pairwise essential\n"
+      "matrices, vision graph + Dijkstra, global bundle adjustment) and fixes the\n"
+      "world frame with the floor triangle when the dataset has one.\n\n"
+      "options:\n"
+      "  -o, --output FILE      calibration.yaml to write (required)\n"
+      "  --ref N                reference camera (default 0)\n"
+      "  --refine-intrinsics [MODE]  also refine intrinsics in the final pass, with a prior\n"
+      "                         at the given values: focal (fx, fy), focal,center,\n"
+      "                         all (the default: focal, centre and distortion)\n"
+      "  --threads N            threads of the pairwise stage and the BA (default 2)\n"
+      "  --no-partial           do not use partially seen wands\n"
+      "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
+      "  --ceres-ba             global BA by Ceres (SPARSE_SCHUR) instead of vsn's LM\n"
+      "                         (the same optimum, slower: a baseline)\n"
+      "  --quiet                no tables, no progress lines, only errors\n"
+      "  --verbose              time per stage and solver reports on stderr\n"
+      "exit status: 0 every camera calibrated and none failed its checks (verdict\n"
+      "good, or usable with warnings); 1 bad input or failure (nothing written);\n"
+      "2 bad usage; 3 some cameras not calibrated or failed (named; the file marks\n"
+      "them) or the verdict is poor.\n");
 }
 
 void PrintTables(const CalibrationResult& r) {
