@@ -821,11 +821,35 @@ void CheckInputs(const Dataset& ds, const std::vector<PairCalibration>& pairs,
       if (!R->cameras[c].calibrated) R->cameras[c].reason += std::string("; ") + buf;
     }
   }
-  // Per-camera RMS against the median of the calibrated cameras.
-  std::vector<double> rms;
-  for (const auto& cc : R->cameras)
-    if (cc.calibrated) rms.push_back(cc.rms_px);
-  const double med_rms = Median(rms);
+  // Per camera, the RMS of its leverage-standardised residuals
+  // (standardized_residuals.h: every camera at sigma when its model fits,
+  // whatever its geometry) against the median camera's: 12 % above (25 %
+  // when another camera fails) and significant for its count (chi-square,
+  // z > 5) warns, 80 % above fails.
+  std::vector<double> zsum(m, 0);
+  std::vector<int> zdof(m, 0);
+  if (!R->state.obs.empty()) {
+    const std::vector<StandardizedResidual> z = StandardizeResiduals(R->state);
+    for (size_t i = 0; i < z.size(); ++i) {
+      const BundleObservation& o = R->state.obs[i];
+      if (!z[i].valid || !R->state.Used(o) || o.camera < 0 || o.camera >= m) continue;
+      zsum[o.camera] += z[i].d2;
+      zdof[o.camera] += z[i].dof;
+    }
+  }
+  std::vector<double> zrms(m, 0), calibrated_zrms;
+  for (int c = 0; c < m; ++c) {
+    if (zdof[c] > 0) zrms[c] = std::sqrt(zsum[c] / zdof[c]);
+    if (R->cameras[c].calibrated && zdof[c] > 0) calibrated_zrms.push_back(zrms[c]);
+  }
+  const double med_z = Median(calibrated_zrms);
+  // A camera that fails distorts its neighbours' fits: with one, the others
+  // are warned only from 25 % up (judge them again once it is fixed).
+  bool any_fail = false;
+  for (int c = 0; c < m; ++c)
+    any_fail = any_fail || R->verdict[c] == "fail" ||
+               (R->cameras[c].calibrated && med_z > 0 && zrms[c] > 1.8 * med_z);
+  const double warn_k = any_fail ? 1.25 : 1.12;
   for (int c = 0; c < m; ++c) {
     const auto& cc = R->cameras[c];
     if (!cc.calibrated) {
@@ -833,14 +857,14 @@ void CheckInputs(const Dataset& ds, const std::vector<PairCalibration>& pairs,
       if (R->next_step[c].empty()) R->next_step[c] = cc.reason;
       continue;
     }
-    if (R->verdict[c] != "pass" || med_rms <= 0 || rms.size() < 3) continue;
-    // Relative to the noise: 25 % above the median RMS and significant for
-    // the camera's count (chi-square, z > 5), or 80 % above: fail.
-    const double k = cc.rms_px / med_rms;
-    const double z = (k * k - 1) * std::sqrt(std::max(cc.observations, 1) / 1.0);
-    if ((k > 1.25 && z > 5) || k > 1.8) {
+    if (R->verdict[c] != "pass" || med_z <= 0 || calibrated_zrms.size() < 3 || zdof[c] == 0)
+      continue;
+    const double k = zrms[c] / med_z;
+    const double z = (k * k - 1) * std::sqrt(zdof[c] / 2.0);
+    if ((k > warn_k && z > 5) || k > 1.8) {
       std::snprintf(buf, sizeof buf,
-                    "RMS %.2f px, %.1fx the median: re-check its intrinsics (cameras/cam%d.yaml)",
+                    "RMS %.2f px, %.2fx the others' relative to the noise: re-check its "
+                    "intrinsics (cameras/cam%d.yaml)",
                     cc.rms_px, k, c);
       R->verdict[c] = k > 1.8 ? "fail" : "warn";
       R->next_step[c] = buf;

@@ -2,7 +2,8 @@
 # vsncal calibrate refuses or flags what the user typed wrong, through the
 # real binaries: a wand.yaml whose AB:BC ratio the data contradict (stop,
 # nothing written), a camera file with a mistyped focal length (that camera
-# FAILs with the file named, exit 3), a clean scene (exit 0, no warning).
+# FAILs with the file named, exit 3), one 3 % off (calibrated, that camera
+# warned: exit 0, verdict usable), a clean scene (exit 0, no warning, good).
 set -u
 BIN=${VSN_BIN:-build/asan/bin}
 T=$(mktemp -d)
@@ -43,6 +44,21 @@ check "mistyped focal length: cam2 FAILs and its file is named" \
   "grep -q 'cam2 FAIL: .*cameras/cam2.yaml' '$T/focal.txt'"
 check "mistyped focal length: no other camera flagged" \
   "[ \$(grep -c 'FAIL\|warning' '$T/focal.txt') -eq 1 ]"
+
+# ---- cam2's focal length 3 % off (778.8 instead of 756.1): calibrated, but warned ----
+cp -r "$T/ds" "$T/focal3"
+sed -i 's/data: \[ 7.5610875199999998e+02/data: [ 7.788e+02/; s/       7.5586523999999997e+02/       7.785e+02/' \
+  "$T/focal3/cameras/cam2.yaml"
+check "the camera file was changed (3 %)" "grep -q '7.788e+02' '$T/focal3/cameras/cam2.yaml'"
+"$BIN/vsncal" calibrate "$T/focal3" -o "$T/focal3.yaml" >"$T/focal3.txt" 2>&1
+rc=$?
+check "focal length 3 % off: exit 0 (usable)" "[ $rc -eq 0 ]"
+check "focal length 3 % off: cam2 warned, its file named" \
+  "grep -q 'cam2 warning: RMS .*re-check its intrinsics (cameras/cam2.yaml)' '$T/focal3.txt'"
+check "focal length 3 % off: no other camera flagged" \
+  "[ \$(grep -c 'FAIL\|warning' '$T/focal3.txt') -eq 1 ]"
+check "focal length 3 % off: verdict usable" "grep -q '^verdict: usable (7 of 8 cameras pass)' '$T/focal3.txt'"
+check "clean scene: verdict good" "grep -q '^verdict: good (8 of 8 cameras pass)' '$T/clean.txt'"
 
 echo "tests: $fails failed"
 [ $fails -eq 0 ]
