@@ -230,9 +230,9 @@ bool InitFrame(const BundleState& st, const std::vector<View>& views, double len
 // labelling fits within 9 sigma^2 of it (a 2-marker wand seen partly by one
 // other camera, markers that project together: ambiguous, refused). The
 // winner's blobs are returned as partial observations in *labels.
-bool InitFrameOneView(const BundleState& st, const View& view, const std::vector<Eigen::Vector2d>*
-                      other_blobs, double gate, double sigma, WandFrame* frame,
-                      std::vector<BundleObservation>* labels) {
+bool InitFrameOneView(const BundleState& st, const View& view,
+                      const std::vector<Eigen::Vector2d>* other_blobs, double gate, double sigma,
+                      WandFrame* frame, std::vector<BundleObservation>* labels) {
   const int nm = static_cast<int>(st.offsets.size());
   const int m = static_cast<int>(st.cameras.size());
   const int c1 = view.camera;
@@ -667,7 +667,9 @@ std::vector<RegistrationItem> RegistrationItems(const WandObservations& full_vie
 
 // Per-coordinate sigma of the residuals at the start (robust), for the
 // first robust pass's loss scale.
-double InitialSigma(const BundleState& st) { return RobustSigmaOf(StandardizeResiduals(st)); }
+double InitialSigma(const BundleState& st) {
+  return RobustSigmaOf(StandardizeResiduals(st));
+}
 
 // Cameras that have an initial pose (or none) but are out of the problem:
 // registered again by resection on what the active cameras triangulate
@@ -681,8 +683,10 @@ int RecoverCameras(const CalibrateOptions& opt, const WandObservations& full_vie
   std::vector<std::optional<Rigid3d>> poses(m);
   bool any = false;
   for (int c = 0; c < m; ++c) {
-    if (st->camera_active[c]) poses[c] = st->cam_from_ref[c];
-    else any = true;
+    if (st->camera_active[c])
+      poses[c] = st->cam_from_ref[c];
+    else
+      any = true;
   }
   if (!any) return 0;
   RegistrationOptions ro;
@@ -741,8 +745,10 @@ std::string Advice(const CalibrationResult& R, int c, int nm) {
     n = -partners[0].first;
   }
   if (n == 0)
-    return s + ": wave where " + name + " and a calibrated camera both see the whole wand (need "
-               "about " + std::to_string(need) + " frames)";
+    return s + ": wave where " + name +
+           " and a calibrated camera both see the whole wand (need "
+           "about " +
+           std::to_string(need) + " frames)";
   s += ": wave where " + name + " and cam" + std::to_string(best) + " both see the wand (" +
        std::to_string(n) + " frames, need about " + std::to_string(std::max(need, n + 1)) + ")";
   return s;
@@ -873,7 +879,8 @@ void CheckInputs(const Dataset& ds, const std::vector<PairCalibration>& pairs,
   // The wand's AB:BC ratio, from freely triangulated frames.
   if (ds.wand.markers == 3 && !R->state.frames.empty()) {
     const BundleState& s = R->state;
-    std::vector<std::vector<std::vector<int>>> by(s.frames.size(), std::vector<std::vector<int>>(3));
+    std::vector<std::vector<std::vector<int>>> by(s.frames.size(),
+                                                  std::vector<std::vector<int>>(3));
     for (size_t i = 0; i < s.obs.size(); ++i) {
       const BundleObservation& o = s.obs[i];
       if (s.Used(o) && !s.frames[o.frame_index].is_point && o.marker >= 0 && o.marker < 3)
@@ -1012,9 +1019,9 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
         for (int c = 0; c < m; ++c) R.cameras[c].init = InitDescription(p2, c);
       }
     }
-    RegistrationResult rr = RegisterCameras(
-        ds.cameras, RegistrationItems(full_views, ds.points, m, nm), ds.wand.Offsets(), start,
-        initial, ro);
+    RegistrationResult rr =
+        RegisterCameras(ds.cameras, RegistrationItems(full_views, ds.points, m, nm),
+                        ds.wand.Offsets(), start, initial, ro);
     if (rr.why.empty() && start != ref) {
       if (rr.cam_from_ref[ref]) {
         // back into the reference camera's frame
@@ -1095,8 +1102,10 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
       n_init += frame_init[i] ? 1 : 0;
     }
     if (opt.verbose)
-      std::fprintf(stderr, "calibrate: %zu of %zu frames seen whole by >= 2 cameras triangulated "
-                   "within %.0f %% of the wand length\n", n_init, n_multi, 100 * tol);
+      std::fprintf(stderr,
+                   "calibrate: %zu of %zu frames seen whole by >= 2 cameras triangulated "
+                   "within %.0f %% of the wand length\n",
+                   n_init, n_multi, 100 * tol);
     if (n_init >= std::min<size_t>(n_multi, std::max<size_t>(20, n_multi / 3))) break;
   }
   // Observations of the full views (of every frame: frames not yet
@@ -1190,8 +1199,8 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
           for (size_t k = b; k < e; ++k) others[c].push_back(blob_index[k].uv);
         }
         std::vector<BundleObservation> labels;
-        frame_init[i] = InitFrameOneView(st, views[0], others.data(), gate, sigma,
-                                         &st.frames[i], &labels);
+        frame_init[i] =
+            InitFrameOneView(st, views[0], others.data(), gate, sigma, &st.frames[i], &labels);
         if (frame_init[i]) {
           // the blobs the hypothesis test labelled, unless labelled before
           for (BundleObservation& o : labels) {
@@ -1209,8 +1218,8 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     if (opt.use_partial) {
       const int added = LabelPartialViews(blob_index, has_full, gate, &st);
       if (opt.verbose)
-        std::fprintf(stderr, "calibrate: %d partial observations labelled (gate %.2f px)\n",
-                     added, gate);
+        std::fprintf(stderr, "calibrate: %d partial observations labelled (gate %.2f px)\n", added,
+                     gate);
     }
   };
   for (int pass = 0; pass < std::max(1, opt.robust_passes); ++pass) {
@@ -1411,8 +1420,8 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   if (opt.refine_intrinsics) {
     for (int c = 0; c < m; ++c)
       if (st.camera_active[c])
-        R.num_parameters += NumFreeIntrinsics(opt.refine_intrinsics,
-                                              static_cast<int>(st.cameras[c].params.size()));
+        R.num_parameters +=
+            NumFreeIntrinsics(opt.refine_intrinsics, static_cast<int>(st.cameras[c].params.size()));
   }
   // Outliers: observations of used frames and cameras left out.
   {

@@ -35,23 +35,23 @@
 namespace vsn {
 
 struct CalibrateOptions {
-  int reference_camera = 0;  // its frame is the BA gauge (and the world without a triangle)
-  unsigned refine_intrinsics = 0;  // IntrinsicsMask (bundle.h) freed in the final pass, with
-                                   // a prior at the given values (0: intrinsics held)
-  WandIdOptions wand_id;     // wand and triangle identification tolerances
-  VisionGraphOptions graph;  // INF edges of the vision graph
+  int reference_camera = 0;         // its frame is the BA gauge (and the world without a triangle)
+  unsigned refine_intrinsics = 0;   // IntrinsicsMask (bundle.h) freed in the final pass, with
+                                    // a prior at the given values (0: intrinsics held)
+  WandIdOptions wand_id;            // wand and triangle identification tolerances
+  VisionGraphOptions graph;         // INF edges of the vision graph
   int pair_min_common_frames = 30;  // pairs sharing fewer full-wand frames are not calibrated
   uint64_t seed = 1;                // RANSAC / selection seed (reproducible)
   bool fallback_pairwise = false;   // pair_init.h's minimal pairwise stage instead of pairwise.h
   double init_length_tol =
       0.05;  // frames whose triangulated wand length is off by more (fraction) wait for pass 2
-  double length_chi2 = 10.83;  // ... unless within this chi-square (1 dof, 99.9 %) of the
-                               // length's own predicted variance (far frames are uncertain)
+  double length_chi2 = 10.83;          // ... unless within this chi-square (1 dof, 99.9 %) of the
+                                       // length's own predicted variance (far frames are uncertain)
   bool register_incrementally = true;  // cameras the vision graph does not reach: seed pair
                                        // and resection (registration.h)
   double assumed_sigma_px = 2.0;       // pixel noise assumed before it is estimated (px; RANSAC
                                        // thresholds of the registration: generous)
-  bool use_partial = true;       // label partially seen wands by projection and use them
+  bool use_partial = true;             // label partially seen wands by projection and use them
   double partial_gate_px = 3.0;  // gate for assigning a blob to a projected marker, at least (px)
   double partial_gate_sigmas = 6.0;  // ... and this many estimated pixel sigmas
   int robust_passes = 1;             // robust-loss BA passes, each followed by outlier rejection
@@ -83,8 +83,8 @@ struct CameraCalibration {
   int partial_observations = 0;                            // ... of which labelled by projection
   Eigen::Vector3d position_std = Eigen::Vector3d::Zero();  // centre std in the world frame (m)
   std::string init;  // how the initial pose was found ("vision graph: 0-3-5", "incremental: ...")
-  int dijkstra_parent = -1;                                // previous camera on the shortest path
-  double dijkstra_distance = 0;                            // summed pairwise RMS along it (px)
+  int dijkstra_parent = -1;      // previous camera on the shortest path
+  double dijkstra_distance = 0;  // summed pairwise RMS along it (px)
 };
 
 struct CalibrationResult {
@@ -121,7 +121,7 @@ struct CalibrationResult {
   int num_points = 0;                             // unpaired points (points.csv) in the final BA
   WandIdStats wand_id_stats;
   // Checks of what the user typed (wand.yaml, camera files) against the data.
-  std::string input_error;  // set: the inputs contradict the data (nothing should be written)
+  std::string input_error;    // set: the inputs contradict the data (nothing should be written)
   double observed_ab_bc = 0;  // 3-marker wand: median |AB| / |BC| of freely triangulated frames
   // Per camera a verdict: "pass", "warn" or "fail", and what to do (empty on pass).
   std::vector<std::string> verdict;

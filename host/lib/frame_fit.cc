@@ -8,7 +8,9 @@
 
 namespace vsn {
 
-int FrameParameterCount(const WandFrame& frame) { return frame.is_point ? 3 : 5; }
+int FrameParameterCount(const WandFrame& frame) {
+  return frame.is_point ? 3 : 5;
+}
 
 WandFrame PerturbFrame(const WandFrame& frame, int k, double h) {
   WandFrame g = frame;
@@ -31,7 +33,8 @@ int FrameResiduals(const BundleState& state, const WandFrame& frame,
   jacobians->assign(obs.size(), Eigen::Matrix<double, 2, 5>::Zero());
   ok->assign(obs.size(), 0);
   auto predict = [&](const WandFrame& f, const BundleObservation& o) {
-    const Eigen::Vector3d x = f.is_point ? f.point : Eigen::Vector3d(f.point + state.offsets[o.marker] * f.dir);
+    const Eigen::Vector3d x =
+        f.is_point ? f.point : Eigen::Vector3d(f.point + state.offsets[o.marker] * f.dir);
     return Project(state.cameras[o.camera], state.cam_from_ref[o.camera], x);
   };
   int n = 0;

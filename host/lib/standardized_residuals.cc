@@ -70,9 +70,9 @@ std::vector<StandardizedResidual> StandardizeResiduals(const BundleState& state)
       s.valid = true;
       const Eigen::Matrix2d H = jac[j] * Ninv * jac[j].transpose();
       // used: residual covariance I - H; not used: prediction error I + H
-      const Eigen::Matrix2d V =
-          state.obs[idx[j]].inlier ? Eigen::Matrix2d(Eigen::Matrix2d::Identity() - H)
-                                   : Eigen::Matrix2d(Eigen::Matrix2d::Identity() + H);
+      const Eigen::Matrix2d V = state.obs[idx[j]].inlier
+                                    ? Eigen::Matrix2d(Eigen::Matrix2d::Identity() - H)
+                                    : Eigen::Matrix2d(Eigen::Matrix2d::Identity() + H);
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> ev(V);
       for (int k = 0; k < 2; ++k) {
         const double lambda = ev.eigenvalues()[k];

@@ -26,9 +26,9 @@
 namespace vsn {
 
 struct StandardizedResidual {
-  bool valid = false;  // false: camera or frame not in the problem, or no projection
-  double d2 = 0;       // sum of the squared standardised components (px^2 at unit variance)
-  int dof = 0;         // components kept (1 or 2; a direction the block fits exactly is dropped)
+  bool valid = false;    // false: camera or frame not in the problem, or no projection
+  double d2 = 0;         // sum of the squared standardised components (px^2 at unit variance)
+  int dof = 0;           // components kept (1 or 2; a direction the block fits exactly is dropped)
   double z[2] = {0, 0};  // the standardised components (px)
 };
 
