@@ -97,8 +97,9 @@ enum IntrinsicsMask : unsigned {
 };
 // True when parameter i of a model (fx fy cx cy first) is free under mask.
 inline bool IntrinsicFree(unsigned mask, int i) {
-  return (mask & (i < 2 ? kIntrinsicsFocal : i < 4 ? kIntrinsicsCenter : kIntrinsicsDistortion)) !=
-         0;
+  return (mask & (i < 2   ? kIntrinsicsFocal
+                  : i < 4 ? kIntrinsicsCenter
+                          : kIntrinsicsDistortion)) != 0;
 }
 // "focal", "focal,center", "center", "distortion", "all" (comma-separated
 // words) into a mask; false for anything else (mask untouched).

@@ -45,12 +45,12 @@ bool SolveBundleLM(const BundleOptions& options, BundleState* state, BundleSumma
 // information matrix of the camera poses. Tangent per non-reference camera
 // with used observations: [w (3, rotation vector, R <- Exp(w) R), dt (3)].
 struct ReducedCameraSystem {
-  Eigen::MatrixXd S;            // dim x dim, symmetric
-  std::vector<int> pose_index;  // per camera: its first row in S, -1 when none
-  double ssr = 0;               // sum of squared residuals (px^2)
-  int num_residuals = 0;        // scalar residuals (2 per observation)
-  int num_frames = 0;           // frames and points eliminated
-  int num_frame_parameters = 0; // their parameters (5 per wand frame, 3 per point)
+  Eigen::MatrixXd S;             // dim x dim, symmetric
+  std::vector<int> pose_index;   // per camera: its first row in S, -1 when none
+  double ssr = 0;                // sum of squared residuals (px^2)
+  int num_residuals = 0;         // scalar residuals (2 per observation)
+  int num_frames = 0;            // frames and points eliminated
+  int num_frame_parameters = 0;  // their parameters (5 per wand frame, 3 per point)
 };
 bool ComputeReducedCameraSystem(const BundleState& state, int num_threads, ReducedCameraSystem* out,
                                 std::string* error);

@@ -396,8 +396,7 @@ std::string SummaryLine(const CaptureStats& s) {
     late += c.late;
   }
   const std::string damage = LogDamageText(s.input);
-  return Fmt(
-             "frames %lld (complete %lld), wand frames %lld, blobs %lld; messages %lld, bad %lld, "
+  return Fmt("frames %lld (complete %lld), wand frames %lld, blobs %lld; messages %lld, bad %lld, "
              "dropped %lld, duplicates %lld, late %lld%s%s",
              static_cast<long long>(s.sync.frames), static_cast<long long>(s.sync.complete_frames),
              static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),

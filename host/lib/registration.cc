@@ -82,8 +82,8 @@ class Registrar {
     pose_[a] = Rigid3d();
     pose_[b] = pose;
     char buf[128];
-    std::snprintf(buf, sizeof buf, "incremental: seed pair %d-%d (%d inlier correspondences)", a,
-                  b, n);
+    std::snprintf(buf, sizeof buf, "incremental: seed pair %d-%d (%d inlier correspondences)", a, b,
+                  n);
     how_[a] = how_[b] = buf;
   }
 
@@ -604,8 +604,10 @@ RegistrationResult RegisterCameras(const std::vector<Camera>& cameras,
   if (!given_scaled) {
     // A seed replaces the given poses (only the reference's, the identity).
     for (size_t c = 0; c < cameras.size(); ++c) {
-      if (p[c]) out.cam_from_ref[c] = *p[c] * origin_from_ref;
-      else out.cam_from_ref[c] = std::nullopt;
+      if (p[c])
+        out.cam_from_ref[c] = *p[c] * origin_from_ref;
+      else
+        out.cam_from_ref[c] = std::nullopt;
       out.how[c] = reg.how()[c];
     }
   }

@@ -40,13 +40,13 @@ struct RegistrationItem {
 };
 
 struct RegistrationOptions {
-  double pixel_sigma = 1.0;      // assumed pixel noise (px): sets the RANSAC thresholds
-  double ransac_sigmas = 4.0;    // RANSAC thresholds in sigmas
-  int min_seed_inliers = 10;     // a seed pair needs at least this many inlier correspondences
+  double pixel_sigma = 1.0;        // assumed pixel noise (px): sets the RANSAC thresholds
+  double ransac_sigmas = 4.0;      // RANSAC thresholds in sigmas
+  int min_seed_inliers = 10;       // a seed pair needs at least this many inlier correspondences
   int min_resection_inliers = 10;  // a resection needs at least this many inliers (and 60 %)
   double min_seed_parallax_deg = 1.0;  // median triangulation angle of the seed pair, at least
-  bool labels_ambiguous = false;  // 2-marker wand: A/B not matched across a frame's views
-  uint64_t seed = 1;              // RANSAC seed (reproducible)
+  bool labels_ambiguous = false;       // 2-marker wand: A/B not matched across a frame's views
+  uint64_t seed = 1;                   // RANSAC seed (reproducible)
 };
 
 struct RegistrationResult {

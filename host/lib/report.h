@@ -65,7 +65,7 @@ struct ReportCamera {
   int observations = -1;         // marker observations used; < 0 = not in the file
   bool has_position_std = false;
   Eigen::Vector3d position_std = Eigen::Vector3d::Zero();  // metres, 1 sigma per axis
-  int parent = -2;  // Dijkstra parent; -1 = root/unreachable; -2 = not in the file
+  int parent = -2;        // Dijkstra parent; -1 = root/unreachable; -2 = not in the file
   std::string verdict;    // "pass", "warn" or "fail" (calibrate's; derived when not in the file)
   std::string next_step;  // what to do about it ("" on pass)
 };
