@@ -349,6 +349,14 @@ bool InitFrameOneView(const BundleState& st, const View& view,
     }
     return n;
   };
+  // the same blobs as the same markers of the same cameras
+  auto same_labels = [](const std::vector<BundleObservation>& a,
+                        const std::vector<BundleObservation>& b) {
+    return a.size() == b.size() &&
+           std::equal(a.begin(), a.end(), b.begin(), [](const auto& x, const auto& y) {
+             return x.camera == y.camera && x.marker == y.marker && x.uv == y.uv;
+           });
+  };
   std::vector<Hypothesis> hyps;
   for (const Candidate& cand : cands) {
     Hypothesis h;
@@ -359,10 +367,7 @@ bool InitFrameOneView(const BundleState& st, const View& view,
     std::vector<BundleObservation> again;
     h.assigned = assign(h.f, &again);
     if (h.assigned == 0) continue;
-    if (again.size() != h.obs.size() ||
-        !std::equal(again.begin(), again.end(), h.obs.begin(), [](const auto& a, const auto& b) {
-          return a.camera == b.camera && a.marker == b.marker && a.uv == b.uv;
-        })) {
+    if (!same_labels(again, h.obs)) {
       h.obs = std::move(again);
       h.cost = FitFrame(st, h.obs, &h.f);
       if (!std::isfinite(h.cost)) continue;
@@ -380,18 +385,10 @@ bool InitFrameOneView(const BundleState& st, const View& view,
   const double s2 = std::max(sigma, 0.05) * std::max(sigma, 0.05);
   const double dof = scalars - 5;
   if (best.cost > s2 * (dof + 4.4 * std::sqrt(2 * dof) + 6)) return false;
-  auto same_labels = [](const Hypothesis& a, const Hypothesis& b) {
-    if (a.obs.size() != b.obs.size()) return false;
-    for (size_t i = 0; i < a.obs.size(); ++i)
-      if (a.obs[i].camera != b.obs[i].camera || a.obs[i].marker != b.obs[i].marker ||
-          a.obs[i].uv != b.obs[i].uv)
-        return false;
-    return true;
-  };
   for (size_t i = 1; i < hyps.size(); ++i) {
     const Hypothesis& o = hyps[i];
     if (o.assigned < best.assigned) break;
-    if (!same_labels(o, best) && o.cost < best.cost + 9 * s2) return false;  // ambiguous
+    if (!same_labels(o.obs, best.obs) && o.cost < best.cost + 9 * s2) return false;  // ambiguous
   }
   const int64_t id = frame->frame;
   *frame = best.f;
