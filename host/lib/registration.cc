@@ -6,11 +6,9 @@
 #include <map>
 #include <tuple>
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
-
 #include "host/lib/bundle.h"
 #include "host/lib/essential.h"
+#include "host/lib/resection.h"
 
 namespace vsn {
 
@@ -431,8 +429,6 @@ class Registrar {
   // wand's markers enter with both assignments.
   bool Resect(int c) {
     const Camera& cam = cameras_[c];
-    std::vector<cv::Point3d> obj;
-    std::vector<cv::Point2d> img;
     std::vector<Eigen::Vector2d> pix;
     std::vector<Eigen::Vector3d> pts;
     for (size_t i = 0; i < items_.size(); ++i) {
@@ -446,45 +442,18 @@ class Registrar {
           const Eigen::Vector2d& uv = v->uv[h ? nk - 1 - k : k];
           const auto ray = cam.CamFromImg(uv);
           if (!ray || !(ray->z() > 0.05)) continue;
-          const Eigen::Vector3d& X = X_[i][k];
-          obj.emplace_back(X.x(), X.y(), X.z());
-          img.emplace_back(ray->x() / ray->z(), ray->y() / ray->z());
           pix.push_back(uv);
-          pts.push_back(X);
+          pts.push_back(X_[i][k]);
         }
       }
     }
-    if (static_cast<int>(obj.size()) < std::max(6, opt_.min_resection_inliers)) return false;
-    cv::Mat rvec, tvec, inliers;
-    const double thr = opt_.ransac_sigmas * std::max(opt_.pixel_sigma, 0.3) / cam.MeanFocal();
-    bool ok = false;
-    try {
-      ok = cv::solvePnPRansac(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec,
-                              false, 2000, thr, 0.999, inliers, cv::SOLVEPNP_EPNP);
-    } catch (const cv::Exception&) {
-      ok = false;
-    }
-    if (!ok || inliers.rows < opt_.min_resection_inliers) return false;
-    // Refined on the inliers (Levenberg-Marquardt in OpenCV).
-    std::vector<cv::Point3d> obj_in;
-    std::vector<cv::Point2d> img_in;
-    for (int r = 0; r < inliers.rows; ++r) {
-      obj_in.push_back(obj[inliers.at<int>(r)]);
-      img_in.push_back(img[inliers.at<int>(r)]);
-    }
-    try {
-      cv::solvePnPRefineLM(obj_in, img_in, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec);
-    } catch (const cv::Exception&) {
-    }
-    cv::Mat Rm;
-    cv::Rodrigues(rvec, Rm);
-    Eigen::Matrix3d R;
-    Eigen::Vector3d t;
-    for (int i = 0; i < 3; ++i) {
-      t[i] = tvec.at<double>(i);
-      for (int j = 0; j < 3; ++j) R(i, j) = Rm.at<double>(i, j);
-    }
-    const Rigid3d pose(R, t);
+    ResectionOptions ro;
+    ro.threshold_px = opt_.ransac_sigmas * std::max(opt_.pixel_sigma, 0.3);
+    ro.max_trials = 2000;
+    ro.refine = true;
+    ro.min_inliers = opt_.min_resection_inliers;
+    Rigid3d pose;
+    if (!ResectCamera(cam, pts, pix, ro, &pose)) return false;
     // Inliers in pixels (the model's own projection), a final check.
     int good = 0;
     const double gate = opt_.ransac_sigmas * std::max(opt_.pixel_sigma, 0.3);
@@ -503,7 +472,7 @@ class Registrar {
     pose_[c] = pose;
     char buf[128];
     std::snprintf(buf, sizeof buf, "incremental: resection on %d markers and points (%d inliers)",
-                  static_cast<int>(obj.size()), good);
+                  static_cast<int>(pts.size()), good);
     how_[c] = buf;
     return true;
   }
