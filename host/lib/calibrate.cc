@@ -6,13 +6,11 @@
 #include <cstdio>
 #include <map>
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core.hpp>
-
 #include "host/lib/metrics.h"
 #include "host/lib/pair_init.h"
 #include "host/lib/frame_fit.h"
 #include "host/lib/registration.h"
+#include "host/lib/resection.h"
 #include "host/lib/standardized_residuals.h"
 #if __has_include("host/lib/pairwise.h")
 #include "host/lib/pairwise.h"
@@ -292,11 +290,17 @@ bool InitFrameOneView(const BundleState& st, const View& view,
           if (valid) {
             WandFrame f;
             if (FitWand(X, st.offsets, &f)) {
-              // collinear and at the wand's spacing (3 markers)
+              // Nearly collinear at the wand's spacing (3 markers): only a
+              // pre-filter of the hypotheses, which the fit and its
+              // chi-square test below judge. A far second view puts the
+              // triangulated marker centimetres off along the view's ray,
+              // and the wand built from it is that far from straight: a
+              // tight tolerance here (2 % of the length) refused 440 of the
+              // annex camera's 1700 frames on one seed.
               double worst = 0;
               for (int l = 0; l < nm; ++l)
                 worst = std::max(worst, (f.point + st.offsets[l] * f.dir - X[l]).norm());
-              if (worst < 0.02 * st.offsets.back()) cands.push_back({f});
+              if (worst < 0.25 * st.offsets.back()) cands.push_back({f});
             }
           }
           int l = 0;
@@ -589,35 +593,26 @@ int Resection(const CalibrateOptions& opt, double sigma, const std::vector<char>
   for (int c = 0; c < m; ++c) {
     if (c == st->reference || !reachable[c] || n_all[c] < opt.min_camera_observations) continue;
     if (n_in[c] >= 0.5 * n_all[c]) continue;
-    std::vector<cv::Point3d> obj;
-    std::vector<cv::Point2d> img;
+    std::vector<Eigen::Vector3d> X;
+    std::vector<Eigen::Vector2d> uv;
     std::vector<int> which;
     for (size_t i = 0; i < st->obs.size(); ++i) {
       const BundleObservation& o = st->obs[i];
       if (o.camera != c || o.partial || !st->frames[o.frame_index].active) continue;
       const auto ray = st->cameras[c].CamFromImg(o.uv);
       if (!ray || !(ray->z() > 0.05)) continue;
-      const Eigen::Vector3d X = st->Marker(o.frame_index, o.marker);
-      obj.emplace_back(X.x(), X.y(), X.z());
-      img.emplace_back(ray->x() / ray->z(), ray->y() / ray->z());
+      X.push_back(st->Marker(o.frame_index, o.marker));
+      uv.push_back(o.uv);
       which.push_back(static_cast<int>(i));
     }
-    if (obj.size() < 12) continue;
-    cv::Mat rvec, tvec, inliers;
-    const double thr = 4 * std::max(sigma, 0.5) / st->cameras[c].MeanFocal();
-    if (!cv::solvePnPRansac(obj, img, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec, false,
-                            500, thr, 0.999, inliers, cv::SOLVEPNP_EPNP) ||
-        inliers.rows < opt.min_camera_observations)
-      continue;
-    cv::Mat Rm;
-    cv::Rodrigues(rvec, Rm);
-    Eigen::Matrix3d R;
-    Eigen::Vector3d t;
-    for (int i = 0; i < 3; ++i) {
-      t[i] = tvec.at<double>(i);
-      for (int j = 0; j < 3; ++j) R(i, j) = Rm.at<double>(i, j);
-    }
-    st->cam_from_ref[c] = Rigid3d(R, t);
+    if (X.size() < 12) continue;
+    ResectionOptions ro;
+    ro.threshold_px = 4 * std::max(sigma, 0.5);
+    ro.max_trials = 500;
+    ro.min_inliers = opt.min_camera_observations;
+    Rigid3d pose;
+    if (!ResectCamera(st->cameras[c], X, uv, ro, &pose)) continue;
+    st->cam_from_ref[c] = pose;
     st->camera_active[c] = 1;
     for (int i : which) st->obs[i].inlier = true;
     ++fixed;
