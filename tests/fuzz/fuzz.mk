@@ -37,3 +37,6 @@ FUZZ_OBJS_fuzz_calibration := $(call objs_of,host/lib/calibration_io.cc host/lib
                                 host/lib/io_util.cc host/lib/yaml_util.cc)
 FUZZ_LIBS_fuzz_calibration := $(OPENCV_LIBS)
 FUZZ_OBJS_fuzz_event_log := $(call objs_of,host/lib/event_log.cc)
+
+FUZZ_OBJS_fuzz_rigid_body := $(PROTO_OBJS)
+FUZZ_LIBS_fuzz_rigid_body := $(LCM_LIBS)
