@@ -83,6 +83,17 @@ bool Tracker::Project(int c, const Eigen::Vector3d& x, Eigen::Vector2d* uv) cons
   return cam.camera.InImage(*uv);
 }
 
+bool Tracker::Residual(int c, const Eigen::Vector3d& x, const Eigen::Vector2d& uv,
+                       Eigen::Vector2d* r, Eigen::Matrix<double, 2, 3>* J) const {
+  if (!usable(c)) return false;
+  const Cam& cam = cams_[c];
+  if (!((cam.cam_from_world * x).z() > kMinDepth)) return false;
+  const PoseBlock pose(cam.cam_from_world);
+  return VisitCameraModel(cam.camera.model, [&](auto m) {
+    return ResidualJacobian<decltype(m)>(cam.camera, pose, uv, x, r, J);
+  });
+}
+
 bool Tracker::Refine(const std::vector<PointObservation>& obs, const std::vector<int>& use,
                      Eigen::Vector3d* x, Eigen::Matrix3d* JtJ, std::vector<double>* r2) const {
   Eigen::Vector3d X = *x;
@@ -420,8 +431,13 @@ void Tracker::Process(int64_t trigger, const std::vector<uint8_t>& present_in,
     m.rms_px = p.rms_px;
     m.cov_per_px2 = p.cov;
     m.age = tr.age;
-    for (int b : p.blobs) m.cameras.push_back(blobs_[b].camera);
-    std::sort(m.cameras.begin(), m.cameras.end());
+    std::vector<int> by_camera = p.blobs;
+    std::sort(by_camera.begin(), by_camera.end(),
+              [&](int a, int b) { return blobs_[a].camera < blobs_[b].camera; });
+    for (int b : by_camera) {
+      m.cameras.push_back(blobs_[b].camera);
+      m.uv.push_back(blobs_[b].uv);
+    }
     out->markers.push_back(std::move(m));
   }
   std::sort(out->markers.begin(), out->markers.end(),

@@ -59,6 +59,7 @@ struct TrackedMarker {
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // metres per trigger
   double rms_px = 0;                                   // RMS of the 2-D reprojection distances (px)
   std::vector<int> cameras;                            // cameras used, increasing
+  std::vector<Eigen::Vector2d> uv;                     // the blob used in each of them (px)
   // (J^T J)^-1 of the refinement (m^2 per px^2): times the pixel variance it is
   // the position covariance propagated from the pixel noise.
   Eigen::Matrix3d cov_per_px2 = Eigen::Matrix3d::Zero();
@@ -113,6 +114,11 @@ class Tracker {
   bool Ray(int c, const Eigen::Vector2d& uv, Eigen::Vector3d* ray) const;
   // Projection of a world point into camera c (false behind it or outside the image).
   bool Project(int c, const Eigen::Vector3d& x, Eigen::Vector2d* uv) const;
+  // Reprojection residual (projection of x minus uv, px) in camera c and its
+  // Jacobian with respect to x (the shared PointReprojection functor on jets).
+  bool Residual(int c, const Eigen::Vector3d& x, const Eigen::Vector2d& uv, Eigen::Vector2d* r,
+                Eigen::Matrix<double, 2, 3>* J) const;
+  bool usable(int c) const { return c >= 0 && c < num_cameras() && cams_[c].usable; }
 
   int num_cameras() const { return static_cast<int>(cams_.size()); }
   int live_tracks() const { return static_cast<int>(tracks_.size()); }

@@ -36,7 +36,8 @@ struct RigidBodyOptions {
 
 struct RigidBodyFrame {
   int64_t trigger = 0;
-  Rigid3d world_from_body;
+  Rigid3d world_from_body;             // the (first) body's pose
+  std::vector<Rigid3d> body_poses;     // several bodies (SimulateBodies): each one's pose
   std::vector<Eigen::Vector3d> markers;  // world positions, metres
   std::vector<uint8_t> present;          // per camera: its message was sent
   std::vector<std::vector<Eigen::Vector2d>>
@@ -47,7 +48,43 @@ struct RigidBodyFrame {
 struct RigidBodyRun {
   std::vector<Eigen::Vector3d> markers_in_body;
   std::vector<RigidBodyFrame> frames;
+  // Several bodies (SimulateBodies): the layouts (body frame, origin at the
+  // centroid) and, per entry of a frame's markers, its body and marker index.
+  std::vector<std::vector<Eigen::Vector3d>> layouts;
+  std::vector<int> marker_body, marker_index;
 };
+
+// Several bodies at once (`vsnsim --bodies N`): drone-like flights around
+// the middle of the volume, neighbours circling in opposite directions at
+// 12 cm height steps (so they cross), spinning about their up axis at
+// yaw_rate with pitch and roll of +-0.3 rad; markers occluded in episodes.
+struct BodiesOptions {
+  int num_bodies = 3;        // 1..16
+  int markers_per_body = 5;  // 3..12
+  int only_body = -1;        // >= 0: simulate only this body of the family (to define it)
+  bool still = false;        // every body held still at its trigger-0 pose
+  bool symmetric = false;    // body 0 near-symmetric (a regular polygon, 0.5 mm perturbations)
+  double occlusion = 0;      // fraction of frames a marker is hidden from every camera (0..0.5)
+  double yaw_rate = 2.5;     // rad/s about the body's up axis
+  RigidBodyOptions base;     // frames, pixel noise, spurious and drop rates, seed
+};
+
+// The family of layouts: distinct and each identifiable (every triangle
+// differs from every other, also across bodies, by >= 10 mm in a side),
+// 8-17 cm from the centroid, the origin at the centroid.
+std::vector<std::vector<Eigen::Vector3d>> BodyLayouts(int num_bodies, int markers_per_body,
+                                                      bool symmetric);
+Rigid3d BodiesPoseAt(const Scene& scene, const BodiesOptions& options, int body, int64_t trigger);
+bool SimulateBodies(const Scene& scene, const BodiesOptions& options, RigidBodyRun* run,
+                    std::string* error);
+// CSV of the true poses: trigger,body,x,y,z,qw,qx,qy,qz (body = "body<k>",
+// world_from_body, the origin at the markers' centroid).
+bool WriteBodiesTruth(const std::string& path, const RigidBodyRun& run, std::string* error);
+// `vsnsim --bodies N`: the log, and into out_dir calibration.yaml,
+// bodies.csv (WriteBodiesTruth), body_markers.csv (trigger,body,marker,x,y,z)
+// and the true layouts as body files body<k>.yaml.
+bool RunBodies(const Scene& scene, const BodiesOptions& options, const std::string& log_path,
+               const std::string& out_dir, std::string* error);
 
 // A body of n markers (1..40) with distinct pairwise distances, 15-35 cm
 // across (the first five hand-placed, more on a spiral).
