@@ -4,6 +4,7 @@
 #include <lcm/lcm.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -22,8 +23,10 @@
 #include "host/lib/calibration_io.h"
 #include "host/lib/io_util.h"
 #include "host/lib/lcm_input.h"
+#include "host/lib/rigid_body.h"
 #include "host/lib/track_stream.h"
 #include "vsn/markers3d_t.hpp"
+#include "vsn/rigid_body_t.hpp"
 
 namespace vsn {
 namespace {
@@ -35,13 +38,15 @@ void OnSignal(int) {
 }
 
 constexpr char kChannel[] = "VSN_MARKERS3D";
+constexpr char kBodiesChannel[] = "VSN_BODIES";
 
 void PrintHelp(FILE* out) {
   std::fprintf(
       out,
       "usage: vsncal track --calib calibration.yaml [--lcm-url URL | --log FILE]\n"
       "                    [--publish-url URL | --no-publish] [--csv FILE] [--duration S]\n"
-      "                    [--fps F] [--window-ms MS] [--confirm N] [--gate-px PX] [--quiet]\n\n"
+      "                    [--fps F] [--window-ms MS] [--confirm N] [--gate-px PX] [--quiet]\n"
+      "                    [--bodies a.yaml,b.yaml [--bodies-csv FILE]]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) from the edges, validates every message,\n"
       "groups the cameras' frames by hardware trigger, matches blobs across cameras by\n"
       "their epipolar geometry, triangulates every marker seen by >= 2 cameras and keeps\n"
@@ -60,6 +65,11 @@ void PrintHelp(FILE* out) {
       "  --window-ms MS     reorder window for late messages (default 250)\n"
       "  --confirm N        frames a new marker must be seen before it is output (default 3)\n"
       "  --gate-px PX       epipolar and reprojection gate, pixels (default 3)\n"
+      "  --bodies LIST      rigid bodies to find (comma-separated body files of `vsncal body\n"
+      "                     define`, at most 16): their 6-DoF poses are published as\n"
+      "                     vsn.rigid_body_t on VSN_BODIES\n"
+      "  --bodies-csv FILE  also write trigger,t_realtime_us,body,x,y,z,qw,qx,qy,qz,std_pos_mm,\n"
+      "                     std_rot_deg,markers (one row per body with a measured pose)\n"
       "  --quiet            no summary line\n");
 }
 
@@ -68,7 +78,7 @@ struct LcmDeleter {
 };
 
 int RunTrackCommand(int argc, char** argv) {
-  std::string calib_path, publish_url, csv_path;
+  std::string calib_path, publish_url, csv_path, bodies_list, bodies_csv_path;
   double gate_px = 3;
   int confirm = 3;
   bool quiet = false, have_publish = false, no_publish = false;
@@ -90,6 +100,10 @@ int RunTrackCommand(int argc, char** argv) {
       no_publish = true;
     } else if (args.Is("--csv")) {
       if (!args.Value(&csv_path, "a file")) return kExitUsage;
+    } else if (args.Is("--bodies")) {
+      if (!args.Value(&bodies_list, "a comma-separated list of body files")) return kExitUsage;
+    } else if (args.Is("--bodies-csv")) {
+      if (!args.Value(&bodies_csv_path, "a file")) return kExitUsage;
     } else if (args.Is("--confirm")) {
       if (!args.Int(&confirm, 1, 1000, "an integer 1..1000")) return kExitUsage;
     } else if (args.Is("--gate-px")) {
@@ -106,6 +120,19 @@ int RunTrackCommand(int argc, char** argv) {
   if (calib_path.empty()) return usage("--calib is required");
   if (source.Check(args) != kExitOk) return kExitUsage;
   if (have_publish && no_publish) return usage("give --publish-url or --no-publish, not both");
+  if (!bodies_csv_path.empty() && bodies_list.empty()) return usage("--bodies-csv needs --bodies");
+  std::vector<std::string> body_paths;
+  if (!bodies_list.empty()) {
+    size_t a = 0;
+    while (a <= bodies_list.size()) {
+      const size_t b = std::min(bodies_list.find(',', a), bodies_list.size());
+      if (b == a) return usage("--bodies: an empty entry in '" + bodies_list + "'");
+      body_paths.push_back(bodies_list.substr(a, b - a));
+      a = b + 1;
+    }
+    if (body_paths.size() > static_cast<size_t>(rigid_body_t::MAX_BODIES))
+      return usage("--bodies: at most 16 bodies");
+  }
 
   std::string error;
   CalibrationResult calib;
@@ -126,6 +153,30 @@ int RunTrackCommand(int argc, char** argv) {
   if (num_usable < 2) {
     std::fprintf(stderr, "vsncal track: %s: fewer than 2 calibrated cameras\n", calib_path.c_str());
     return 1;
+  }
+  std::vector<RigidBody> bodies;
+  for (const std::string& bp : body_paths) {
+    RigidBody b;
+    if (!ReadRigidBody(bp, &b, &error)) {
+      std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
+      return 1;
+    }
+    for (const RigidBody& o : bodies)
+      if (o.name == b.name) {
+        std::fprintf(stderr, "vsncal track: %s: body name '%s' given twice\n", bp.c_str(),
+                     b.name.c_str());
+        return 1;
+      }
+    std::string why;
+    if (!CheckLayout(b.markers, LayoutOptions(), &why))
+      std::fprintf(stderr, "vsncal track: warning: %s: %s\n", bp.c_str(), why.c_str());
+    bodies.push_back(b);
+  }
+  {
+    std::string why;
+    if (!CheckDistinct(bodies, LayoutOptions(), &why))
+      std::fprintf(stderr, "vsncal track: warning: %s (poses flagged ambiguous when it matters)\n",
+                   why.c_str());
   }
   const bool live = source.log_path.empty();
   if (!live && !FileExists(source.log_path)) {
@@ -154,12 +205,28 @@ int RunTrackCommand(int argc, char** argv) {
     std::fputs(TrackCsvHeader(), csv);
   }
 
+  AtomicFile bodies_csv_file;
+  FILE* bodies_csv = nullptr;
+  if (!bodies_csv_path.empty()) {
+    if (!bodies_csv_file.Open(bodies_csv_path, &error)) {
+      std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
+      return 1;
+    }
+    bodies_csv = bodies_csv_file.file();
+    std::fputs(BodiesCsvHeader(), bodies_csv);
+  }
+
   TrackStreamOptions opt;
   source.ApplyTo(&opt.sync);
   opt.tracker.confirm_frames = confirm;
   opt.tracker.epipolar_gate_px = gate_px;
   opt.tracker.reprojection_gate_px = gate_px;
   TrackStream stream(cameras, poses, usable, opt);
+  if (!bodies.empty()) {
+    BodyTrackerOptions bo;
+    bo.sigma_px = calib.sigma_px;  // 0 (unknown): from the refinements' residuals
+    stream.SetBodies(bodies, bo);
+  }
 
   std::vector<uint8_t> buf(4096);  // encode buffer (a full message is 1248 bytes)
   int64_t frames = 0, markers = 0, publish_errors = 0;
@@ -174,6 +241,17 @@ int RunTrackCommand(int argc, char** argv) {
         publish_errors++;
     }
     if (csv) std::fputs(TrackCsvRows(f, info).c_str(), csv);
+  };
+  rigid_body_t body_msg;
+  stream.on_bodies = [&](const BodyFrame& f, const TrackFrameInfo& info) {
+    if (out_lcm) {
+      ToBodiesMessage(f, bodies, info, &body_msg);
+      const int n = body_msg.encode(buf.data(), 0, static_cast<int>(buf.size()));
+      if (n < 0 ||
+          lcm_publish(out_lcm.get(), kBodiesChannel, buf.data(), static_cast<unsigned>(n)) != 0)
+        publish_errors++;
+    }
+    if (bodies_csv) std::fputs(BodiesCsvRows(f, bodies, info).c_str(), bodies_csv);
   };
 
   LcmInput input;
@@ -215,6 +293,11 @@ int RunTrackCommand(int argc, char** argv) {
     csv_file.Discard();
     ok = false;
   }
+  if (bodies_csv && (!ok || !bodies_csv_file.Commit(&error))) {
+    if (ok) std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
+    bodies_csv_file.Discard();
+    ok = false;
+  }
   const TrackerStats& ts = stream.tracker().stats();
   const InputStats& is = input.stats();
   if (!quiet)
@@ -227,7 +310,14 @@ int RunTrackCommand(int argc, char** argv) {
         static_cast<long long>(is.blob_lists), static_cast<long long>(is.Bad()),
         is.Bad() ? " (last: " : "", is.Bad() ? (is.last_bad + ")").c_str() : "",
         is.log_bad_spans ? "; " : "", LogDamageText(is).c_str());
-  else if (is.log_bad_spans)
+  if (!quiet && stream.body_tracker()) {
+    const BodyTrackerStats& bs = stream.body_tracker()->stats();
+    std::printf("bodies: %zu bodies, %lld poses measured, %lld coasting, %lld lost, %lld ambiguous\n",
+                bodies.size(), static_cast<long long>(bs.measured),
+                static_cast<long long>(bs.coasting), static_cast<long long>(bs.lost),
+                static_cast<long long>(bs.ambiguous));
+  }
+  if (quiet && is.log_bad_spans)
     std::fprintf(stderr, "vsncal track: %s: %s\n", source.log_path.c_str(),
                  LogDamageText(is).c_str());
   if (publish_errors) {

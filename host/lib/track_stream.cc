@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include <Eigen/Geometry>
+
 namespace vsn {
 
 TrackStream::TrackStream(const std::vector<Camera>& cameras,
@@ -19,6 +21,10 @@ TrackStream::TrackStream(const std::vector<Camera>& cameras,
       recent_(cameras.size(),
               std::vector<std::pair<int64_t, int64_t>>(kRing, std::make_pair(int64_t{-1}, 0))) {
   usable_.resize(cameras.size(), false);
+}
+
+void TrackStream::SetBodies(std::vector<RigidBody> bodies, const BodyTrackerOptions& options) {
+  bodies_ = std::make_unique<BodyTracker>(&tracker_, std::move(bodies), options);
 }
 
 void TrackStream::Add(const CameraFrame& frame) {
@@ -61,6 +67,10 @@ void TrackStream::Emit(int64_t now_us) {
     }
     tracker_.Process(f.trigger, f.present, f.uv, &out_);
     if (on_frame) on_frame(out_, info);
+    if (bodies_) {
+      bodies_->Process(out_, &body_out_);
+      if (on_bodies) on_bodies(body_out_, info);
+    }
   }
   ready_.clear();
 }
@@ -90,6 +100,72 @@ void ToMarkersMessage(const TrackFrame& frame, const TrackFrameInfo& info, marke
     o.camera_mask = static_cast<int64_t>(mask);
   }
   msg->num_markers = static_cast<int16_t>(n);
+}
+
+void ToBodiesMessage(const BodyFrame& frame, const std::vector<RigidBody>& bodies,
+                     const TrackFrameInfo& info, rigid_body_t* msg) {
+  msg->trigger = frame.trigger;
+  msg->t_realtime_us = info.t_realtime_us;
+  msg->t_host_us = info.t_host_us;
+  msg->flags = info.cameras_missing ? rigid_body_t::FLAG_CAMERAS_MISSING : 0;
+  msg->num_cameras_present = static_cast<int16_t>(info.num_cameras_present);
+  const size_t n = std::min<size_t>(frame.bodies.size(), rigid_body_t::MAX_BODIES);
+  if (frame.bodies.size() > n) msg->flags |= rigid_body_t::FLAG_BODY_OVERFLOW;
+  msg->bodies.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const BodyPose& p = frame.bodies[i];
+    rigid_body_pose_t& o = msg->bodies[i];
+    o.id = static_cast<int16_t>(p.body);
+    o.name_hash = static_cast<int32_t>(
+        p.body < static_cast<int>(bodies.size()) ? BodyNameHash(bodies[p.body].name) : 0);
+    o.flags = p.flags;
+    Eigen::Quaterniond q = p.world_from_body.rotation.normalized();
+    if (q.w() < 0) q.coeffs() = -q.coeffs();
+    o.x = static_cast<float>(p.world_from_body.translation.x());
+    o.y = static_cast<float>(p.world_from_body.translation.y());
+    o.z = static_cast<float>(p.world_from_body.translation.z());
+    o.qw = static_cast<float>(q.w());
+    o.qx = static_cast<float>(q.x());
+    o.qy = static_cast<float>(q.y());
+    o.qz = static_cast<float>(q.z());
+    o.std_pos_mm = static_cast<float>(p.std_pos_mm);
+    o.std_rot_deg = static_cast<float>(p.std_rot_deg);
+    o.num_markers = static_cast<int16_t>(p.measured ? p.markers.size() : 0);
+    uint32_t mm = 0;
+    if (p.measured)
+      for (int m : p.markers)
+        if (m >= 0 && m < 32) mm |= uint32_t{1} << m;
+    o.marker_mask = static_cast<int32_t>(mm);
+    o.num_cameras = static_cast<int16_t>(p.measured ? p.cameras.size() : 0);
+    uint64_t cm = 0;
+    if (p.measured)
+      for (int c : p.cameras)
+        if (c >= 0 && c < 64) cm |= uint64_t{1} << c;
+    o.camera_mask = static_cast<int64_t>(cm);
+  }
+  msg->num_bodies = static_cast<int16_t>(n);
+}
+
+const char* BodiesCsvHeader() {
+  return "trigger,t_realtime_us,body,x,y,z,qw,qx,qy,qz,std_pos_mm,std_rot_deg,markers\n";
+}
+
+std::string BodiesCsvRows(const BodyFrame& frame, const std::vector<RigidBody>& bodies,
+                          const TrackFrameInfo& info) {
+  std::string out;
+  char buf[400];
+  for (const BodyPose& p : frame.bodies) {
+    if (!p.measured || p.body >= static_cast<int>(bodies.size())) continue;
+    Eigen::Quaterniond q = p.world_from_body.rotation.normalized();
+    if (q.w() < 0) q.coeffs() = -q.coeffs();
+    const Eigen::Vector3d& t = p.world_from_body.translation;
+    std::snprintf(buf, sizeof buf, "%lld,%lld,%s,%.6f,%.6f,%.6f,%.7f,%.7f,%.7f,%.7f,%.4f,%.4f,%zu\n",
+                  static_cast<long long>(frame.trigger), static_cast<long long>(info.t_realtime_us),
+                  bodies[p.body].name.c_str(), t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z(),
+                  p.std_pos_mm, p.std_rot_deg, p.markers.size());
+    out += buf;
+  }
+  return out;
 }
 
 const char* TrackCsvHeader() {

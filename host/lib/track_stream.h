@@ -7,13 +7,16 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "host/lib/body_track.h"
 #include "host/lib/lcm_input.h"
 #include "host/lib/sync.h"
 #include "host/lib/track.h"
 #include "vsn/markers3d_t.hpp"
+#include "vsn/rigid_body_t.hpp"
 
 namespace vsn {
 
@@ -35,6 +38,12 @@ class TrackStream {
  public:
   TrackStream(const std::vector<Camera>& cameras, const std::vector<Rigid3d>& cam_from_world,
               const std::vector<bool>& usable, const TrackStreamOptions& options);
+  TrackStream(const TrackStream&) = delete;
+  TrackStream& operator=(const TrackStream&) = delete;
+
+  // Rigid bodies to find in every frame (host/lib/body_track.h); their poses
+  // go to on_bodies after on_frame.
+  void SetBodies(std::vector<RigidBody> bodies, const BodyTrackerOptions& options);
 
   // One validated message; the frames it completes are tracked and handed to
   // on_frame (in trigger order).
@@ -45,9 +54,11 @@ class TrackStream {
   void Flush();
 
   std::function<void(const TrackFrame&, const TrackFrameInfo&)> on_frame;
+  std::function<void(const BodyFrame&, const TrackFrameInfo&)> on_bodies;
 
   const FrameSync& sync() const { return sync_; }
   const Tracker& tracker() const { return tracker_; }
+  const BodyTracker* body_tracker() const { return bodies_.get(); }
 
  private:
   void Emit(int64_t now_us);
@@ -57,6 +68,8 @@ class TrackStream {
   Tracker tracker_;
   std::vector<SyncedFrame> ready_;
   TrackFrame out_;
+  std::unique_ptr<BodyTracker> bodies_;
+  BodyFrame body_out_;
   // Per camera, the recent messages' (sequence, board realtime), a ring
   // indexed by sequence, to give an output frame its board time.
   static constexpr int kRing = 256;
@@ -66,6 +79,15 @@ class TrackStream {
 // The output frame as a vsn.markers3d_t (at most MAX_MARKERS markers, lowest
 // ids first; FLAG_MARKER_OVERFLOW when more).
 void ToMarkersMessage(const TrackFrame& frame, const TrackFrameInfo& info, markers3d_t* msg);
+
+// The bodies of a frame as a vsn.rigid_body_t (at most MAX_BODIES, in list
+// order; FLAG_BODY_OVERFLOW when more).
+void ToBodiesMessage(const BodyFrame& frame, const std::vector<RigidBody>& bodies,
+                     const TrackFrameInfo& info, rigid_body_t* msg);
+// Bodies CSV: one row per body with a measured pose in the frame.
+const char* BodiesCsvHeader();  // "trigger,t_realtime_us,body,x,y,z,qw,qx,qy,qz,std_pos_mm,std_rot_deg,markers\n"
+std::string BodiesCsvRows(const BodyFrame& frame, const std::vector<RigidBody>& bodies,
+                          const TrackFrameInfo& info);
 
 // CSV: one row per output marker.
 const char* TrackCsvHeader();  // "trigger,t_realtime_us,id,x,y,z,rms_px,num_cameras,cameras\n"

@@ -49,6 +49,18 @@ const char kUsage[] =
     "  --rigid-body N       instead of the wand: a rigid body of N markers (1..40) moving\n"
     "                       for --frames triggers; --log gets its messages, --out DIR\n"
     "                       calibration.yaml (the truth) and rigid_body.csv (for vsncal track)\n"
+    "  --bodies N           instead of the wand: N rigid bodies (1..16) flying drone-like\n"
+    "                       (crossing, spinning at --yaw-rate); --out DIR gets\n"
+    "                       calibration.yaml, bodies.csv (true poses), body_markers.csv\n"
+    "                       and the true layouts body<k>.yaml\n"
+    "  --body-markers M     markers per body (3..12, default 5)\n"
+    "  --body-index K       simulate only body K of the N (e.g. with --static, to define it)\n"
+    "  --static             the bodies held still\n"
+    "  --symmetric          body 0 near-symmetric (a regular polygon: must be refused)\n"
+    "  --occlusion F        each marker hidden from every camera in episodes, F of the\n"
+    "                       frames (0..0.5)\n"
+    "  --yaw-rate W         spin of the bodies, rad/s (default 2.5)\n"
+    "  --spurious R         spurious blobs per camera-frame (Poisson; default the scene's)\n"
     "  --quiet              no coverage summary\n"
     "  --help               this text\n"
     "  --version            the version\n";
@@ -93,6 +105,10 @@ int main(int argc, char** argv) {
   double noise = -1, rate = -1;
   bool quiet = false, force = false;
   long long rigid_body = 0;  // markers of a rigid body (tools/vsnsim/rigid_body.h), 0 = wand
+  BodiesOptions bodies;      // --bodies N (num_bodies 0 = none)
+  bodies.num_bodies = 0;
+  long long num_bodies = 0, body_markers = 5, body_index = -1;
+  double spurious = -1;
   vsn::ArgParser args("vsnsim", argc, argv);
 
   while (args.Next()) {
@@ -132,6 +148,22 @@ int main(int argc, char** argv) {
       if (!args.Double(&noise, 0, vsn::ArgParser::kInf, "a number >= 0")) return vsn::kExitUsage;
     } else if (args.Is("--rate")) {
       if (!args.Double(&rate, 0, vsn::ArgParser::kInf, "a number >= 0")) return vsn::kExitUsage;
+    } else if (args.Is("--bodies")) {
+      if (!args.Int(&num_bodies, 1, 16, "1..16")) return vsn::kExitUsage;
+    } else if (args.Is("--body-markers")) {
+      if (!args.Int(&body_markers, 3, 12, "3..12")) return vsn::kExitUsage;
+    } else if (args.Is("--body-index")) {
+      if (!args.Int(&body_index, 0, 15, "0..15")) return vsn::kExitUsage;
+    } else if (args.Is("--static")) {
+      bodies.still = true;
+    } else if (args.Is("--symmetric")) {
+      bodies.symmetric = true;
+    } else if (args.Is("--occlusion")) {
+      if (!args.Double(&bodies.occlusion, 0, 0.5, "0..0.5")) return vsn::kExitUsage;
+    } else if (args.Is("--yaw-rate")) {
+      if (!args.Double(&bodies.yaw_rate, 0, 20, "0..20")) return vsn::kExitUsage;
+    } else if (args.Is("--spurious")) {
+      if (!args.Double(&spurious, 0, 40, "0..40")) return vsn::kExitUsage;
     } else if (args.Is("--rigid-body")) {
       if (!args.Int(&rigid_body, 1, 40, "1..40")) return vsn::kExitUsage;
     } else {
@@ -145,7 +177,11 @@ int main(int argc, char** argv) {
       write_scene.empty())
     return args.Usage("nothing to do: give --out, --log, --frames-dir, --publish or --write-scene");
 
-  if (!out_dir.empty() && rigid_body == 0) {
+  if (num_bodies > 0 && rigid_body > 0)
+    return args.Usage("--bodies and --rigid-body exclude each other");
+  if (body_index >= num_bodies && num_bodies > 0)
+    return args.Usage("--body-index must be below --bodies");
+  if (!out_dir.empty() && rigid_body == 0 && num_bodies == 0) {
     const std::vector<std::string> there = vsn::ListFolder(out_dir);
     if (!there.empty() && !force) {
       std::fprintf(stderr,
@@ -188,6 +224,22 @@ int main(int argc, char** argv) {
   }
   if (frames >= 0) scene.num_frames = static_cast<int>(frames);
   if (noise >= 0) scene.imperfections.pixel_noise = noise;
+  if (spurious >= 0) scene.imperfections.spurious_rate = spurious;
+  if (num_bodies > 0) {
+    bodies.num_bodies = static_cast<int>(num_bodies);
+    bodies.markers_per_body = static_cast<int>(body_markers);
+    bodies.only_body = static_cast<int>(body_index);
+    bodies.base.num_frames = scene.num_frames;
+    bodies.base.pixel_noise = scene.imperfections.pixel_noise;
+    bodies.base.spurious_rate = scene.imperfections.spurious_rate;
+    bodies.base.drop_rate = scene.imperfections.drop_rate;
+    bodies.base.seed = scene.seed;
+    if (!RunBodies(scene, bodies, log_file, out_dir, &error)) {
+      std::fprintf(stderr, "vsnsim: %s\n", error.c_str());
+      return 1;
+    }
+    return 0;
+  }
   if (rigid_body > 0) {
     if (!RunRigidBody(scene, static_cast<int>(rigid_body), log_file, out_dir, &error)) {
       std::fprintf(stderr, "vsnsim: %s\n", error.c_str());
