@@ -99,6 +99,17 @@ $(GEN_STAMP): $(PROTO_LCM)
 	@touch $@
 $(PROTO_C): $(GEN_STAMP)
 
+# The message types for Python (package `vsn`, e.g. tools/examples/print_bodies.py),
+# installed by `make install` into PYTHON_DIR.
+PY_GEN_STAMP := $(GEN)/python/.stamp
+$(PY_GEN_STAMP): $(PROTO_LCM) | $(GEN_STAMP)
+	@mkdir -p $(GEN)/python
+	lcm-gen -p --ppath $(GEN)/python $(PROTO_LCM)
+	@touch $@
+PYTHON_DIR ?= $(PREFIX)/lib/python3/dist-packages
+INSTALL_EXTRA += install -d $(DESTDIR)$(PYTHON_DIR)/vsn; \
+  install -m 0644 $(GEN)/python/vsn/*.py $(DESTDIR)$(PYTHON_DIR)/vsn/;
+
 PROTO_LIB := $(OBJ)/libvsnproto.a
 PROTO_OBJS := $(patsubst $(GEN)/c/%.c,$(OBJ)/gen/c/%.o,$(PROTO_C)) \
               $(call objs_of,$(wildcard proto/*.c))
@@ -152,7 +163,7 @@ include tests/module.mk
 .DEFAULT_GOAL := all
 .PHONY: all deps test test-build demo bench lint format install clean edge fuzz fuzzers soak
 
-all: $(BINARIES)
+all: $(BINARIES) $(PY_GEN_STAMP)
 
 deps:
 	@bash tools/deps.sh
@@ -184,7 +195,7 @@ fuzz: deps
 	@$(MAKE) --no-print-directory MODE=fuzz fuzzers
 	@bash tools/run_fuzz.sh $(BUILD)/fuzz $(FUZZ_SECONDS)
 
-test-build: $(BINARIES) $(TESTS)
+test-build: $(BINARIES) $(TESTS) $(PY_GEN_STAMP)
 	@mkdir -p $(OBJ)
 	@printf '%s\n' $(TESTS) > $(OBJ)/tests.list
 	@printf '%s\n' $(TEST_SCRIPTS) > $(OBJ)/test_scripts.list

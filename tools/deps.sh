@@ -5,7 +5,8 @@
 #   tools/deps.sh          host packages and the arm64 cross toolchain
 #   VSN_NO_CROSS=1 tools/deps.sh   skip the arm64 cross-build packages
 #   VSN_NO_VENV=1 tools/deps.sh    skip the Python venv of the interop tests
-# The venv (build/venv, from PyPI: aniposelib for the anipose round trip of
+# The venv (build/venv, from PyPI: lcm for tools/examples/print_bodies.py in
+# tests/host/test_body_cli.sh, aniposelib for the anipose round trip of
 # tests/host/test_interop_cli.sh, PyYAML and toml to parse the exported files)
 # is made once; a failed pip install is reported, not fatal: that test then
 # skips its aniposelib part and says why.
@@ -35,7 +36,7 @@ ARM64_SYSROOT=${VSN_ARM64_SYSROOT:-/opt/vsncal/sysroot-arm64}
 
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 VENV=${VSN_VENV:-$ROOT/build/venv}
-VENV_PKGS="aniposelib==0.8.0 toml pyyaml"
+VENV_PKGS="aniposelib==0.8.0 toml pyyaml lcm==1.5.3"
 # Makes the venv unless it already holds VENV_PKGS (its stamp file says so).
 make_venv() {
   [ -n "${VSN_NO_VENV:-}" ] && return 0
