@@ -113,7 +113,8 @@ bool BodyTracker::Refine(const RigidBody& body, const std::vector<BodyObservatio
       const Eigen::Matrix<double, 6, 1> step = -H.ldlt().solve(g);
       if (!step.allFinite()) return false;
       P = Rigid3d(ExpMap(step.head<3>()) * P.rotation, P.translation + step.tail<3>());
-      if (step.norm() < 1e-12) it = std::max(it, opt_.refine_iterations - 1);
+      // Converged (well below the noise: 1e-9 m and rad): the evaluation pass.
+      if (step.norm() < 1e-9) it = std::max(it, opt_.refine_iterations - 1);
     }
     // Outliers: drop the blobs above the gate and solve again.
     std::vector<int> keep;

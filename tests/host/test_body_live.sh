@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# vsncal track --bodies live: the edges' messages of 3 simulated bodies
+# (vsnsim --bodies, whose true layouts are the body files) replayed in real
+# time by lcm-logplayer (at 0.3x, 30 Hz, which the ASan build keeps up with
+# on a shared machine; the release build needs ~1.5 ms per frame) over UDP
+# multicast inside a network namespace this test creates; vsncal track publishes vsn.rigid_body_t on VSN_BODIES,
+# recorded by lcm-logger, read back by tools/examples/print_bodies.py (the
+# venv's lcm package); stopped by SIGINT.
+set -u
+BIN=${VSN_BIN:-build/asan/bin}
+ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
+BUILD=${VSN_BUILD:-$ROOT/build}
+tmp=$(mktemp -d /tmp/vsn_body_live.XXXXXX)
+ns=vsnbody$$
+fail=0
+trk_pid=
+log_pid=
+cleanup() {
+  [ -n "$trk_pid" ] && kill "$trk_pid" 2>/dev/null
+  [ -n "$log_pid" ] && kill "$log_pid" 2>/dev/null
+  ip netns del "$ns" 2>/dev/null
+  [ -n "${KEEP:-}" ] || rm -rf "$tmp"
+}
+trap cleanup EXIT
+ok() { echo "ok - $1"; }
+notok() {
+  echo "not ok - $1"
+  fail=1
+}
+URL="udpm://239.255.76.68:7668?ttl=0"
+
+if "$BIN/vsnsim" --preset paper8 --bodies 3 --frames 150 --noise 0.2 --log "$tmp/run.lcmlog" \
+  --out "$tmp/ds" --quiet >/dev/null 2>"$tmp/sim.err"; then
+  ok "vsnsim writes the bodies' log, calibration and layouts"
+else
+  notok "vsnsim --bodies: $(cat "$tmp/sim.err")"
+  exit 1
+fi
+if ! ip netns add "$ns" 2>/dev/null; then
+  echo "ok - # SKIP live bodies: cannot create a network namespace (not root?)"
+  exit $fail
+fi
+ip netns exec "$ns" ip link set lo up
+ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
+
+ip netns exec "$ns" lcm-logger -q --lcm-url="$URL" --channel=VSN_BODIES "$tmp/bodies.lcmlog" \
+  >"$tmp/logger.out" 2>&1 &
+log_pid=$!
+ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" \
+  --bodies "$tmp/ds/body0.yaml,$tmp/ds/body1.yaml,$tmp/ds/body2.yaml" \
+  --bodies-csv "$tmp/poses.csv" >"$tmp/trk.out" 2>"$tmp/trk.err" &
+trk_pid=$!
+for _ in $(seq 200); do [ -n "$(ls -A "$tmp" | grep partial)" ] && break; sleep 0.05; done
+sleep 2  # both subscribed (ASan start-up on a loaded machine)
+if ip netns exec "$ns" lcm-logplayer -s 0.3 -l "$URL" "$tmp/run.lcmlog" >"$tmp/play.out" 2>&1; then
+  ok "lcm-logplayer replays 150 triggers of 8 cameras live at 30 Hz"
+else
+  notok "lcm-logplayer: $(cat "$tmp/play.out")"
+fi
+sleep 1.5  # the reorder window and the last datagrams
+kill -INT "$trk_pid"
+wait "$trk_pid"
+rc=$?
+trk_pid=
+kill -INT "$log_pid" 2>/dev/null
+wait "$log_pid" 2>/dev/null
+log_pid=
+[ $rc -eq 0 ] && ok "vsncal track --bodies stops cleanly on SIGINT" || notok "vsncal track exit $rc: $(cat "$tmp/trk.err")"
+sed 's/^/# /' "$tmp/trk.out"
+rows=$(($(wc -l <"$tmp/poses.csv" 2>/dev/null || echo 1) - 1))
+[ "$rows" -ge 380 ] && ok "poses CSV: $rows poses of 3 bodies in 150 triggers" || notok "poses CSV: only $rows"
+n=$(grep -ao VSN_BODIES "$tmp/bodies.lcmlog" 2>/dev/null | wc -l)
+[ "$n" -ge 145 ] && ok "$n vsn.rigid_body_t recorded on VSN_BODIES" || notok "only $n messages on VSN_BODIES"
+PY="$BUILD/venv/bin/python"
+[ -x "$PY" ] || PY="$ROOT/build/venv/bin/python"
+if [ -x "$PY" ] && "$PY" -c 'import lcm' 2>/dev/null && [ -f "$ROOT/build/gen/python/vsn/rigid_body_t.py" ]; then
+  PYTHONPATH="$ROOT/build/gen/python" "$PY" "$ROOT/tools/examples/print_bodies.py" \
+    --url "file://$tmp/bodies.lcmlog?speed=0" >"$tmp/py.txt" 2>"$tmp/py.err"
+  good=$(grep -c ' ok pos ' "$tmp/py.txt")
+  echo "# print_bodies.py: $(grep -c ' body ' "$tmp/py.txt") body lines, $good measured; $(cat "$tmp/py.err")"
+  [ "$good" -ge 380 ] && ok "print_bodies.py reads the recorded poses back" || notok "print_bodies.py: $good poses"
+else
+  echo "ok - # skip print_bodies.py: no venv with lcm (make deps) or no build/gen/python"
+fi
+exit $fail
