@@ -9,7 +9,7 @@
 /* Encoded sizes (big-endian, no padding). */
 enum {
   RB_FINGERPRINT_BYTES = 8,
-  RB_FIXED_BYTES = 8 + 8 + 8 + 4 + 2 + 2,              /* trigger .. num_bodies */
+  RB_FIXED_BYTES = 8 + 8 + 8 + 4 + 2 + 2,                            /* trigger .. num_bodies */
   RB_BODY_BYTES = 2 + 4 + 4 + 3 * 4 + 4 * 4 + 2 * 4 + 2 + 4 + 2 + 8, /* one rigid_body_pose_t */
 };
 

@@ -251,8 +251,7 @@ int RunDefine(int argc, char** argv) {
         "body define: %s: %zu markers from %lld frames, scatter %.3f mm RMS, separation %.2f mm "
         "(a swap would cost %.1f mm, %.1f deg) -> %s\n",
         name.c_str(), body.markers.size(), static_cast<long long>(frames), body.marker_std_mm,
-        body.min_distance_difference_mm, body.swap_error_mm, body.swap_error_deg,
-        out_path.c_str());
+        body.min_distance_difference_mm, body.swap_error_mm, body.swap_error_deg, out_path.c_str());
   return 0;
 }
 

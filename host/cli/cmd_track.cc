@@ -312,10 +312,10 @@ int RunTrackCommand(int argc, char** argv) {
         is.log_bad_spans ? "; " : "", LogDamageText(is).c_str());
   if (!quiet && stream.body_tracker()) {
     const BodyTrackerStats& bs = stream.body_tracker()->stats();
-    std::printf("bodies: %zu bodies, %lld poses measured, %lld coasting, %lld lost, %lld ambiguous\n",
-                bodies.size(), static_cast<long long>(bs.measured),
-                static_cast<long long>(bs.coasting), static_cast<long long>(bs.lost),
-                static_cast<long long>(bs.ambiguous));
+    std::printf(
+        "bodies: %zu bodies, %lld poses measured, %lld coasting, %lld lost, %lld ambiguous\n",
+        bodies.size(), static_cast<long long>(bs.measured), static_cast<long long>(bs.coasting),
+        static_cast<long long>(bs.lost), static_cast<long long>(bs.ambiguous));
   }
   if (quiet && is.log_bad_spans)
     std::fprintf(stderr, "vsncal track: %s: %s\n", source.log_path.c_str(),

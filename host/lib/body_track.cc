@@ -77,7 +77,7 @@ bool BodyTracker::Information(const RigidBody& body, const std::vector<BodyObser
     if (!tracker_->Residual(o.camera, Rp + world_from_body.translation, o.uv, &r, &J)) return false;
     Eigen::Matrix<double, 2, 6> J6;
     J6 << -J * Skew(Rp), J;
-    *JtJ += J6.transpose() * J6;
+    JtJ->noalias() += J6.transpose() * J6;
   }
   return JtJ->allFinite();
 }
@@ -104,7 +104,7 @@ bool BodyTracker::Refine(const RigidBody& body, const std::vector<BodyObservatio
         if (!tracker_->Residual(o.camera, Rp + P.translation, o.uv, &r, &J)) return false;
         Eigen::Matrix<double, 2, 6> J6;
         J6 << -J * Skew(Rp), J;
-        H += J6.transpose() * J6;
+        H.noalias() += J6.transpose() * J6;
         g += J6.transpose() * r;
         r2[k] = r.squaredNorm();
       }
@@ -214,9 +214,11 @@ bool BodyTracker::Search(int b, const std::vector<Eigen::Vector3d>& points,
               if (!FitAndGate(body, points, &h)) continue;
               // Canonical order (by marker) so equal assignments compare equal.
               std::vector<std::pair<int, int>> mp;
-              for (size_t q = 0; q < h.markers.size(); ++q) mp.emplace_back(h.markers[q], h.points[q]);
+              for (size_t q = 0; q < h.markers.size(); ++q)
+                mp.emplace_back(h.markers[q], h.points[q]);
               std::sort(mp.begin(), mp.end());
-              for (size_t q = 0; q < mp.size(); ++q) h.markers[q] = mp[q].first, h.points[q] = mp[q].second;
+              for (size_t q = 0; q < mp.size(); ++q)
+                h.markers[q] = mp[q].first, h.points[q] = mp[q].second;
               found.push_back(std::move(h));
             }
           }
@@ -233,8 +235,7 @@ done:
   *ambiguous = false;
   for (const Hypothesis& h : found)
     if (h.markers.size() == best->markers.size() &&
-        (h.markers != best->markers || h.points != best->points) &&
-        h.rms < 2 * best->rms + 0.0005)
+        (h.markers != best->markers || h.points != best->points) && h.rms < 2 * best->rms + 0.0005)
       *ambiguous = true;
   return true;
 }
@@ -277,7 +278,8 @@ void BodyTracker::Measure(int b, const Hypothesis& h, const TrackFrame& markers,
     pose->flags |= kBodyAmbiguous;
     pose->covariance.setZero();
   }
-  pose->std_pos_mm = std::sqrt(std::max(0.0, pose->covariance.bottomRightCorner<3, 3>().trace())) * 1e3;
+  pose->std_pos_mm =
+      std::sqrt(std::max(0.0, pose->covariance.bottomRightCorner<3, 3>().trace())) * 1e3;
   pose->std_rot_deg =
       std::sqrt(std::max(0.0, pose->covariance.topLeftCorner<3, 3>().trace())) * 180.0 / M_PI;
   State& s = states_[b];

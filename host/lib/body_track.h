@@ -63,18 +63,18 @@ struct BodyObservation {
 };
 
 struct BodyPose {
-  int body = 0;    // index in the body list
+  int body = 0;  // index in the body list
   int flags = kBodyLost;
-  bool measured = false;      // found in this frame (>= 3 markers)
-  Rigid3d world_from_body;    // refined (measured), predicted (coasting) or last (lost)
-  Rigid3d world_from_body_3d; // the 3-D fit alone (Umeyama on the matched markers)
+  bool measured = false;       // found in this frame (>= 3 markers)
+  Rigid3d world_from_body;     // refined (measured), predicted (coasting) or last (lost)
+  Rigid3d world_from_body_3d;  // the 3-D fit alone (Umeyama on the matched markers)
   Matrix6d covariance = Matrix6d::Zero();  // [rotation (rad), position (m)]
-  double std_pos_mm = 0;      // sqrt(trace) of the position block, mm
-  double std_rot_deg = 0;     // sqrt(trace) of the rotation block, degrees
-  double rms_px = 0;          // RMS reprojection residual of the refinement
-  std::vector<int> markers;   // body markers matched, increasing
-  std::vector<int> points;    // ... the TrackFrame marker index of each
-  std::vector<int> cameras;   // cameras with a blob used, increasing
+  double std_pos_mm = 0;                   // sqrt(trace) of the position block, mm
+  double std_rot_deg = 0;                  // sqrt(trace) of the rotation block, degrees
+  double rms_px = 0;                       // RMS reprojection residual of the refinement
+  std::vector<int> markers;                // body markers matched, increasing
+  std::vector<int> points;                 // ... the TrackFrame marker index of each
+  std::vector<int> cameras;                // cameras with a blob used, increasing
 };
 
 struct BodyFrame {
@@ -85,10 +85,10 @@ struct BodyFrame {
 
 struct BodyTrackerStats {
   int64_t frames = 0;
-  int64_t measured = 0;     // (frame, body) with a measured pose
+  int64_t measured = 0;  // (frame, body) with a measured pose
   int64_t coasting = 0;
   int64_t lost = 0;
-  int64_t searches = 0;     // bodies searched by distance matching
+  int64_t searches = 0;  // bodies searched by distance matching
   int64_t ambiguous = 0;
 };
 
@@ -118,9 +118,9 @@ class BodyTracker {
 
  private:
   struct State {
-    bool seen = false;  // ever measured
-    int misses = 0;     // frames since the last measurement
-    Rigid3d pose;       // last measured
+    bool seen = false;                                   // ever measured
+    int misses = 0;                                      // frames since the last measurement
+    Rigid3d pose;                                        // last measured
     Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m per trigger
     Eigen::Vector3d omega = Eigen::Vector3d::Zero();     // rad per trigger (world frame)
     int64_t last_trigger = 0;
@@ -148,7 +148,7 @@ class BodyTracker {
   std::vector<State> states_;
   BodyTrackerStats stats_;
   std::vector<std::pair<int, int>> owner_;  // (marker track id, body) of the last measurements
-  double pooled_r2_ = 0, pooled_dof_ = 0;  // residuals of every refinement (sigma estimate)
+  double pooled_r2_ = 0, pooled_dof_ = 0;   // residuals of every refinement (sigma estimate)
 };
 
 }  // namespace vsn

@@ -19,12 +19,6 @@ namespace {
 
 constexpr double kMinMarkerSpacingM = 0.01;  // two markers closer than this merge in the images
 
-std::string Fmt(const char* fmt, double a, double b = 0, double c = 0) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, fmt, a, b, c);
-  return buf;
-}
-
 // Largest side difference (m) between the ordered triangles (i, j, k) of a and
 // (x, y, z) of b, given both distance tables.
 double TriangleDiff(const Eigen::MatrixXd& da, const Eigen::MatrixXd& db, int i, int j, int k,
@@ -88,7 +82,8 @@ bool FitRigid(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::
   if (!(svd.singularValues()[1] > 1e-6 * std::max(1e-9, svd.singularValues()[0]))) return false;
   const Eigen::Matrix4d T = Eigen::umeyama(s, d, false);
   if (!T.allFinite()) return false;
-  *dst_from_src = Rigid3d(Eigen::Matrix3d(T.block<3, 3>(0, 0)), Eigen::Vector3d(T.block<3, 1>(0, 3)));
+  *dst_from_src =
+      Rigid3d(Eigen::Matrix3d(T.block<3, 3>(0, 0)), Eigen::Vector3d(T.block<3, 1>(0, 3)));
   return true;
 }
 
@@ -130,10 +125,13 @@ bool CheckLayout(const std::vector<Eigen::Vector3d>& markers, const LayoutOption
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j)
       if ((markers[i] - markers[j]).norm() < kMinMarkerSpacingM) {
-        if (why)
-          *why = "markers " + std::to_string(i) + " and " + std::to_string(j) +
-                 Fmt(" are %.1f mm apart (at least %.0f mm needed)",
-                     (markers[i] - markers[j]).norm() * 1e3, kMinMarkerSpacingM * 1e3);
+        if (why) {
+          char buf[160];
+          std::snprintf(buf, sizeof buf,
+                        "markers %d and %d are %.1f mm apart (at least %.0f mm needed)", i, j,
+                        (markers[i] - markers[j]).norm() * 1e3, kMinMarkerSpacingM * 1e3);
+          *why = buf;
+        }
         return false;
       }
   const SwapRisk r = SelfSwapRisk(markers);

@@ -35,11 +35,11 @@ struct RigidBody {
   std::string name;
   std::vector<Eigen::Vector3d> markers;  // body frame, metres
   // Definition quality (0 when not known).
-  int frames = 0;                          // frames averaged
-  double marker_std_mm = 0;                // RMS scatter of a marker's position over the frames
-  double min_distance_difference_mm = 0;   // separation of the layout (SelfSwapRisk)
-  double swap_error_mm = 0;                // pose error of that swap: largest marker displacement
-  double swap_error_deg = 0;               // ... and rotation
+  int frames = 0;                         // frames averaged
+  double marker_std_mm = 0;               // RMS scatter of a marker's position over the frames
+  double min_distance_difference_mm = 0;  // separation of the layout (SelfSwapRisk)
+  double swap_error_mm = 0;               // pose error of that swap: largest marker displacement
+  double swap_error_deg = 0;              // ... and rotation
 };
 
 // The closest alternative assignment of 3 markers (of one body to itself, or
@@ -58,7 +58,8 @@ struct LayoutOptions {
 };
 
 SwapRisk SelfSwapRisk(const std::vector<Eigen::Vector3d>& markers);
-SwapRisk CrossSwapRisk(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b);
+SwapRisk CrossSwapRisk(const std::vector<Eigen::Vector3d>& a,
+                       const std::vector<Eigen::Vector3d>& b);
 
 // Whether one layout can be tracked: >= 3 markers (<= kMaxBodyMarkers), no
 // two closer than 2 cm, a separation of at least min_separation_mm. *why

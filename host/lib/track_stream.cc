@@ -159,7 +159,8 @@ std::string BodiesCsvRows(const BodyFrame& frame, const std::vector<RigidBody>& 
     Eigen::Quaterniond q = p.world_from_body.rotation.normalized();
     if (q.w() < 0) q.coeffs() = -q.coeffs();
     const Eigen::Vector3d& t = p.world_from_body.translation;
-    std::snprintf(buf, sizeof buf, "%lld,%lld,%s,%.6f,%.6f,%.6f,%.7f,%.7f,%.7f,%.7f,%.4f,%.4f,%zu\n",
+    std::snprintf(buf, sizeof buf,
+                  "%lld,%lld,%s,%.6f,%.6f,%.6f,%.7f,%.7f,%.7f,%.7f,%.4f,%.4f,%zu\n",
                   static_cast<long long>(frame.trigger), static_cast<long long>(info.t_realtime_us),
                   bodies[p.body].name.c_str(), t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z(),
                   p.std_pos_mm, p.std_rot_deg, p.markers.size());

@@ -85,7 +85,8 @@ void ToMarkersMessage(const TrackFrame& frame, const TrackFrameInfo& info, marke
 void ToBodiesMessage(const BodyFrame& frame, const std::vector<RigidBody>& bodies,
                      const TrackFrameInfo& info, rigid_body_t* msg);
 // Bodies CSV: one row per body with a measured pose in the frame.
-const char* BodiesCsvHeader();  // "trigger,t_realtime_us,body,x,y,z,qw,qx,qy,qz,std_pos_mm,std_rot_deg,markers\n"
+const char*
+BodiesCsvHeader();  // "trigger,t_realtime_us,body,x,y,z,qw,qx,qy,qz,std_pos_mm,std_rot_deg,markers\n"
 std::string BodiesCsvRows(const BodyFrame& frame, const std::vector<RigidBody>& bodies,
                           const TrackFrameInfo& info);
 

@@ -94,7 +94,8 @@ void test_pose_against_cramer_rao(void**) {
     std::vector<vsn::BodyObservation> obs;
     for (size_t k = 0; k < p.markers.size(); ++k) {
       const vsn::TrackedMarker& m = tf.markers[p.points[k]];
-      for (size_t c = 0; c < m.cameras.size(); ++c) obs.push_back({p.markers[k], m.cameras[c], m.uv[c]});
+      for (size_t c = 0; c < m.cameras.size(); ++c)
+        obs.push_back({p.markers[k], m.cameras[c], m.uv[c]});
     }
     vsn::Matrix6d info;
     assert_true(bodies.Information(bodies.bodies()[0], obs, f.body_poses[0], &info));
@@ -181,16 +182,19 @@ void test_three_bodies_crossing(void**) {
       const double err = (p.world_from_body.translation - f.body_poses[b].translation).norm();
       if (nearest != b || AngleDeg(p.world_from_body, f.body_poses[b]) > 5) swaps++;
       if (getenv("VSN_DEBUG") && (err > 0.01 || nearest != b))
-        std::printf("# frame %lld body %d nearest %d err %.1f mm rot %.1f deg markers %zu flags %d visible %d\n",
-                    (long long)f.trigger, b, nearest, err * 1e3, AngleDeg(p.world_from_body, f.body_poses[b]),
-                    p.markers.size(), p.flags, visible);
+        std::printf(
+            "# frame %lld body %d nearest %d err %.1f mm rot %.1f deg markers %zu flags %d visible "
+            "%d\n",
+            (long long)f.trigger, b, nearest, err * 1e3,
+            AngleDeg(p.world_from_body, f.body_poses[b]), p.markers.size(), p.flags, visible);
       if (!(p.flags & vsn::kBodyAmbiguous)) worst = std::max(worst, err);
       if (err > 0.01 && !(p.flags & vsn::kBodyAmbiguous)) bad_unflagged++;
     }
   }
   const double frac = static_cast<double>(posed_with3) / std::max<int64_t>(1, with3);
   std::printf(
-      "# 3 bodies, 400 frames, %lld body-frames closer than 25 cm: %lld measured poses, %lld swaps, "
+      "# 3 bodies, 400 frames, %lld body-frames closer than 25 cm: %lld measured poses, %lld "
+      "swaps, "
       "poses in %.4f of the body-frames with >= 3 markers visible; %lld not measured (coasting or "
       "lost flag), %lld ambiguous, largest error of an unflagged pose %.2f mm\n",
       static_cast<long long>(crossings), static_cast<long long>(measured),
@@ -248,9 +252,13 @@ void test_body_files(void**) {
   assert_string_equal(r.name.c_str(), "drone1");
   assert_int_equal(r.markers.size(), 5);
   assert_true((r.markers[3] - b.markers[3]).norm() < 1e-12);
-  const char* bad[] = {"", "name: x\n", "%YAML:1.0\nname: x\nmarkers: [1, 2]\n",
-                       "%YAML:1.0\nname: x\nmarkers: !!opencv-matrix\n  rows: 2\n  cols: 3\n  dt: d\n  data: [0,0,0,1,1,1]\n",
-                       "%YAML:1.0\nmarkers: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  data: [0,0,0,1,1,1,0,1,0]\n",
+  const char* bad[] = {"",
+                       "name: x\n",
+                       "%YAML:1.0\nname: x\nmarkers: [1, 2]\n",
+                       "%YAML:1.0\nname: x\nmarkers: !!opencv-matrix\n  rows: 2\n  cols: 3\n  dt: "
+                       "d\n  data: [0,0,0,1,1,1]\n",
+                       "%YAML:1.0\nmarkers: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  "
+                       "data: [0,0,0,1,1,1,0,1,0]\n",
                        "not: [yaml"};
   for (const char* text : bad) {
     assert_true(vsn::AtomicWriteFile(path, text, &error));

@@ -317,7 +317,8 @@ std::vector<std::vector<Eigen::Vector3d>> BodyLayouts(int num_bodies, int marker
         for (size_t j = i + 1; j < m.size(); ++j) spacing = std::min(spacing, (m[i] - m[j]).norm());
       if (spacing < 0.04) continue;
       double sep = SelfSwapRisk(m).distance_difference_mm * 1e-3;
-      for (const auto& o : out) sep = std::min(sep, CrossSwapRisk(m, o).distance_difference_mm * 1e-3);
+      for (const auto& o : out)
+        sep = std::min(sep, CrossSwapRisk(m, o).distance_difference_mm * 1e-3);
       if (sep > best_sep) best_sep = sep, best = m;
     }
     out.push_back(best);
@@ -326,7 +327,8 @@ std::vector<std::vector<Eigen::Vector3d>> BodyLayouts(int num_bodies, int marker
 }
 
 Rigid3d BodiesPoseAt(const Scene& scene, const BodiesOptions& options, int body, int64_t trigger) {
-  const double t = options.still ? 0.0 : static_cast<double>(trigger) / scene.fps * options.base.speed;
+  const double t =
+      options.still ? 0.0 : static_cast<double>(trigger) / scene.fps * options.base.speed;
   const Eigen::Vector3d mid = 0.5 * (scene.volume_min + scene.volume_max);
   const Eigen::Vector3d half = 0.5 * (scene.volume_max - scene.volume_min);
   const int n = std::max(1, options.num_bodies);
@@ -355,8 +357,9 @@ bool SimulateBodies(const Scene& scene, const BodiesOptions& options, RigidBodyR
       options.occlusion < 0 || options.occlusion > 0.5 || base.num_frames < 0 ||
       base.pixel_noise < 0 || base.spurious_rate < 0 || base.drop_rate < 0 || base.drop_rate > 1) {
     if (error)
-      *error = "bodies: 1..16 bodies of 3..12 markers, body index below the count, occlusion "
-               "0..0.5, frames >= 0, noise/spurious/drop >= 0";
+      *error =
+          "bodies: 1..16 bodies of 3..12 markers, body index below the count, occlusion "
+          "0..0.5, frames >= 0, noise/spurious/drop >= 0";
     return false;
   }
   run->layouts = BodyLayouts(options.num_bodies, options.markers_per_body, options.symmetric);
@@ -393,7 +396,8 @@ bool SimulateBodies(const Scene& scene, const BodiesOptions& options, RigidBodyR
   for (int k = 0; k < base.num_frames; ++k) {
     RigidBodyFrame& f = run->frames[k];
     f.trigger = k;
-    for (int b = 0; b < options.num_bodies; ++b) f.body_poses.push_back(BodiesPoseAt(scene, options, b, k));
+    for (int b = 0; b < options.num_bodies; ++b)
+      f.body_poses.push_back(BodiesPoseAt(scene, options, b, k));
     f.world_from_body = f.body_poses[bodies[0]];
     for (size_t m = 0; m < nm; ++m)
       f.markers.push_back(f.body_poses[run->marker_body[m]] *

@@ -36,8 +36,8 @@ struct RigidBodyOptions {
 
 struct RigidBodyFrame {
   int64_t trigger = 0;
-  Rigid3d world_from_body;             // the (first) body's pose
-  std::vector<Rigid3d> body_poses;     // several bodies (SimulateBodies): each one's pose
+  Rigid3d world_from_body;               // the (first) body's pose
+  std::vector<Rigid3d> body_poses;       // several bodies (SimulateBodies): each one's pose
   std::vector<Eigen::Vector3d> markers;  // world positions, metres
   std::vector<uint8_t> present;          // per camera: its message was sent
   std::vector<std::vector<Eigen::Vector2d>>
