@@ -33,6 +33,16 @@ done
 check "body file keys: name, markers (5x3), quality figures" \
   "grep -q '^name: drone1' '$T/drone1.yaml' && grep -q 'rows: 5' '$T/drone1.yaml' && grep -q 'cols: 3' '$T/drone1.yaml' && grep -q '^min_distance_difference_mm:' '$T/drone1.yaml' && grep -q '^marker_std_mm:' '$T/drone1.yaml'"
 
+# --forward I: the x axis toward marker I (perpendicular to z): its y is 0, its x > 0.
+"$BIN/vsncal" body define --calib "$T/ds/calibration.yaml" --log "$T/still0.lcmlog" --name fwd \
+  --forward 2 -o "$T/fwd.yaml" --quiet
+fwd=$(python3 -c '
+import re, sys
+d = [float(v) for v in re.search(r"data: \[([^\]]*)\]", open(sys.argv[1]).read()).group(1).split(",")]
+print("%.6f %.6f" % (d[6], d[7]))' "$T/fwd.yaml")
+check "--forward 2: marker 2 on the +x axis (x y: $fwd)" \
+  "echo '$fwd' | awk '{ exit !(\$1 > 0.01 && \$2 < 1e-9 && \$2 > -1e-9) }'"
+
 "${SIM[@]}" --bodies 1 --symmetric --static --frames 40 --log "$T/sym.lcmlog"
 "$BIN/vsncal" body define --calib "$T/ds/calibration.yaml" --log "$T/sym.lcmlog" --name sym \
   -o "$T/sym.yaml" >"$T/e.txt" 2>&1
