@@ -32,9 +32,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--url", default=None, help="LCM URL (default: LCM's default)")
     ap.add_argument("--count", type=int, default=0, help="stop after this many frames")
-    ap.add_argument("--timeout", type=float, default=2.0,
-                    help="stop after this many seconds without a message (a log has ended)")
+    ap.add_argument("--timeout", type=float, default=None,
+                    help="stop after this many seconds without a message (default: 2 for a "
+                    "file:// log, which has then ended; live: never)")
     args = ap.parse_args()
+    if args.timeout is None and args.url and args.url.startswith("file://"):
+        args.timeout = 2.0
     lc = lcm.LCM(args.url) if args.url else lcm.LCM()
     frames = [0]
 
