@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <string>
 
 #include "host/cli/command.h"
@@ -42,6 +43,12 @@ void Usage(FILE* out) {
       "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
       "  --ceres-ba             global BA by Ceres (SPARSE_SCHUR) instead of vsn's LM\n"
       "                         (the same optimum, slower: a baseline)\n"
+      "  --from FILE            start from this calibration.yaml's poses (no pairwise\n"
+      "                         stage) and keep its world frame: every camera refined\n"
+      "                         from a new short wave\n"
+      "  --cameras LIST         with --from: re-solve only these cameras (indices or\n"
+      "                         camN, comma-separated: a moved, replaced or added\n"
+      "                         camera), every other camera held at its pose\n"
       "  --quiet                no tables, no progress lines, only errors\n"
       "  --verbose              time per stage and solver reports on stderr\n"
       "exit status: 0 every camera calibrated and none failed its checks (verdict\n"
@@ -94,8 +101,33 @@ void PrintTables(const CalibrationResult& r) {
   std::printf(" total %.3f s\n", total);
 }
 
+// "3,5" or "cam3,cam5" (indices, or the names camN of the camera files)
+// into indices.
+bool ParseCameraList(const std::string& text, const std::vector<Camera>& cameras,
+                     std::vector<int>* out, std::string* error) {
+  out->clear();
+  size_t begin = 0;
+  while (begin <= text.size()) {
+    const size_t end = std::min(text.find(',', begin), text.size());
+    const std::string item = text.substr(begin, end - begin);
+    int index = -1;
+    const std::string digits = item.rfind("cam", 0) == 0 ? item.substr(3) : item;
+    if (!digits.empty() && digits.find_first_not_of("0123456789") == std::string::npos &&
+        digits.size() < 9)
+      index = std::stoi(digits);
+    if (index < 0 || index >= static_cast<int>(cameras.size())) {
+      *error = "'" + item + "' is not a camera (0.." + std::to_string(cameras.size() - 1) +
+               " or cam0..)";
+      return false;
+    }
+    if (std::find(out->begin(), out->end(), index) == out->end()) out->push_back(index);
+    begin = end + 1;
+  }
+  return true;
+}
+
 int RunCalibrate(int argc, char** argv) {
-  std::string dataset_dir, output, log_path, cameras_dir, wand_path;
+  std::string dataset_dir, output, log_path, cameras_dir, wand_path, from_path, camera_list;
   CalibrateOptions opt;
   bool quiet = false;
   ArgParser args("vsncal calibrate", argc, argv);
@@ -132,6 +164,8 @@ int RunCalibrate(int argc, char** argv) {
       opt.verbose = true;
     } else if (args.Is("--log")) {
       if (!args.Value(&log_path)) return kExitUsage;
+    } else if (args.Is("--from")) {
+      if (!args.Value(&from_path)) return kExitUsage;
     } else if (args.Is("--cameras")) {
       if (!args.Value(&cameras_dir)) return kExitUsage;
     } else if (args.Is("--wand")) {
@@ -146,7 +180,10 @@ int RunCalibrate(int argc, char** argv) {
   if (output.empty()) {
     return args.Usage("-o calibration.yaml is required");
   }
-  std::vector<std::string> inputs = {log_path, wand_path, cameras_dir};
+  // With --from and a dataset folder, --cameras is the list to re-solve
+  // (with --log it stays the camera folder).
+  if (!from_path.empty() && log_path.empty()) std::swap(camera_list, cameras_dir);
+  std::vector<std::string> inputs = {log_path, wand_path, cameras_dir, from_path};
   if (!dataset_dir.empty())
     for (const auto& f : DatasetInputPaths(dataset_dir)) inputs.push_back(f);
   const std::string named = InputNamedBy(output, inputs);
@@ -201,6 +238,23 @@ int RunCalibrate(int argc, char** argv) {
       std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
       return 1;
     }
+  }
+  if (!from_path.empty()) {
+    auto from = std::make_shared<CalibrationResult>();
+    if (!ReadCalibration(from_path, from.get(), &err)) {
+      std::fprintf(stderr, "vsncal calibrate: --from: %s\n", err.c_str());
+      return 1;
+    }
+    if (from->num_cameras != static_cast<int>(ds.cameras.size())) {
+      std::fprintf(stderr, "vsncal calibrate: --from %s has %d cameras, the dataset %zu\n",
+                   from_path.c_str(), from->num_cameras, ds.cameras.size());
+      return 1;
+    }
+    if (!camera_list.empty() &&
+        !ParseCameraList(camera_list, ds.cameras, &opt.recalibrate, &err))
+      return args.Usage("--cameras: " + err);
+    opt.from = std::move(from);
+    opt.from_name = from_path;
   }
   if (opt.reference_camera >= static_cast<int>(ds.cameras.size())) {
     std::fprintf(stderr, "vsncal calibrate: --ref %d: the dataset has %zu cameras\n",

@@ -305,7 +305,8 @@ void BuildBundleProblem(const BundleState& state, const BundleOptions& options,
     if (options.refine_intrinsics || static_cast<int>(c) != state.reference) {
       problem->SetManifold(blocks->q[c].data(), new ceres::QuaternionManifold());
     }
-    if (static_cast<int>(c) == state.reference && options.refine_intrinsics) {
+    if ((static_cast<int>(c) == state.reference && options.refine_intrinsics) ||
+        (static_cast<int>(c) != state.reference && state.PoseFixed(static_cast<int>(c)))) {
       problem->SetParameterBlockConstant(blocks->q[c].data());
       problem->SetParameterBlockConstant(blocks->t[c].data());
     }
@@ -384,7 +385,7 @@ bool ComputeCameraCovariance(const BundleState& state, unsigned refine_intrinsic
   std::vector<int> pose_index(m, -1), intr_index(m, -1);
   int dim = 0;
   for (int c = 0; c < m; ++c) {
-    if (state.camera_active[c] && c != state.reference) {
+    if (state.camera_active[c] && !state.PoseFixed(c)) {
       pose_index[c] = dim;
       dim += 6;
     }

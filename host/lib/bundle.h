@@ -68,6 +68,8 @@ struct BundleState {
   std::vector<Rigid3d> cam_from_ref;  // per camera
   std::vector<char> camera_active;    // 1 = in the problem
   int reference = 0;                  // its pose is the identity, constant
+  std::vector<char> camera_fixed;     // per camera (empty: none): pose held at its value
+                                      // (partial recalibration: the cameras not re-solved)
   std::vector<double> offsets;        // marker distances from A along the wand (m)
   std::vector<WandFrame> frames;
   std::vector<BundleObservation> obs;
@@ -78,6 +80,10 @@ struct BundleState {
   // Observations in the problem: inlier, active camera and frame.
   bool Used(const BundleObservation& o) const {
     return o.inlier && camera_active[o.camera] && frames[o.frame_index].active;
+  }
+  // The reference camera's and the held cameras' poses are not parameters.
+  bool PoseFixed(int c) const {
+    return c == reference || (c < static_cast<int>(camera_fixed.size()) && camera_fixed[c]);
   }
   Eigen::Vector3d Marker(int frame_index, int marker) const {
     const WandFrame& f = frames[frame_index];

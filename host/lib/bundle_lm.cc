@@ -316,7 +316,7 @@ class WandLM {
     dim_ = 0;
     num_pose_cameras_ = 0;
     for (int c = 0; c < m; ++c) {
-      if (!camera_used[c] || c == state_.reference) continue;
+      if (!camera_used[c] || state_.PoseFixed(c)) continue;
       pose_index_[c] = dim_;
       pose_slot_[c] = num_pose_cameras_++;
       dim_ += 6;

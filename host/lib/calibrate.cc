@@ -591,7 +591,7 @@ int Resection(const CalibrateOptions& opt, double sigma, const std::vector<char>
   }
   int fixed = 0;
   for (int c = 0; c < m; ++c) {
-    if (c == st->reference || !reachable[c] || n_all[c] < opt.min_camera_observations) continue;
+    if (st->PoseFixed(c) || !reachable[c] || n_all[c] < opt.min_camera_observations) continue;
     if (n_in[c] >= 0.5 * n_all[c]) continue;
     std::vector<Eigen::Vector3d> X;
     std::vector<Eigen::Vector2d> uv;
@@ -982,6 +982,55 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   for (int c = 0; c < m; ++c) R.cameras[c].init = InitDescription(paths, c);
   timer.Done("vision graph");
 
+  // ---- 3a. partial recalibration or refinement: the given poses ----
+  std::vector<char> held(m, 0);
+  if (opt.from) {
+    const CalibrationResult& F = *opt.from;
+    if (static_cast<int>(F.cameras.size()) != m) {
+      if (error)
+        *error = opt.from_name + " has " + std::to_string(F.cameras.size()) +
+                 " cameras, the dataset " + std::to_string(m);
+      return false;
+    }
+    std::vector<char> solve(m, 0);
+    for (int c : opt.recalibrate) {
+      if (c < 0 || c >= m) {
+        if (error)
+          *error = "camera " + std::to_string(c) + " to re-solve is not in 0.." +
+                   std::to_string(m - 1);
+        return false;
+      }
+      solve[c] = 1;
+    }
+    const bool partial = !opt.recalibrate.empty();
+    // The gauge: the given reference camera unless it is re-solved, then
+    // the first held camera.
+    int g = F.reference_camera;
+    if (g < 0 || g >= m || !F.cameras[g].calibrated || solve[g]) {
+      g = -1;
+      for (int c = 0; c < m && g < 0; ++c)
+        if (F.cameras[c].calibrated && !solve[c]) g = c;
+    }
+    if (g < 0) {
+      if (error) *error = opt.from_name + ": no calibrated camera is left to hold the frame";
+      return false;
+    }
+    ref = g;
+    R.reference_camera = ref;
+    R.components.clear();  // no vision graph
+    components_text.clear();
+    const Rigid3d world_from_ref = F.cameras[ref].cam_from_world.Inverse();
+    for (int c = 0; c < m; ++c) {
+      initial[c].reset();
+      R.cameras[c].init.clear();
+      R.cameras[c].dijkstra_parent = -1;
+      if (!F.cameras[c].calibrated || solve[c]) continue;
+      initial[c] = F.cameras[c].cam_from_world * world_from_ref;
+      R.cameras[c].init = (partial ? "held at its pose in " : "from its pose in ") + opt.from_name;
+      held[c] = partial && c != ref;
+    }
+  }
+
   // ---- 3b. cameras the graph does not reach: incremental registration ----
   if (opt.register_incrementally &&
       std::any_of(initial.begin(), initial.end(), [](const auto& p) { return !p.has_value(); })) {
@@ -1059,6 +1108,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   st.offsets = ds.wand.Offsets();
   st.cam_from_ref.assign(m, Rigid3d());
   st.camera_active.assign(m, 0);
+  st.camera_fixed = held;
   for (int c = 0; c < m; ++c) {
     if (initial[c]) {
       st.cam_from_ref[c] = *initial[c];
@@ -1369,8 +1419,12 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   R.ref_from_world = Rigid3d();
   R.world_frame = "reference_camera";
   std::vector<MarkerObservation> tri_obs;
-  if (final_ok && ds.has_triangle) {
-    tri_obs = IdentifyTriangle(ds, opt.wand_id, nullptr);
+  if (final_ok && ds.has_triangle) tri_obs = IdentifyTriangle(ds, opt.wand_id, nullptr);
+  if (opt.from) {
+    // kept: the given calibration's world frame, through the gauge camera
+    R.ref_from_world = opt.from->cameras[ref].cam_from_world;
+    R.world_frame = opt.from->world_frame;
+  } else if (final_ok && ds.has_triangle) {
     const WorldFrameResult wf =
         SolveWorldFrame(st.cameras, st.cam_from_ref, calibrated, tri_obs, ds.triangle);
     if (wf.ok) {
@@ -1389,7 +1443,7 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   R.reprojection_rms = rs.rms;
   R.reprojection_rms_coord = rs.rms / std::sqrt(2.0);
   R.wand_length_rms = WandLengthRms(st, ds.wand.Length(), &R.wand_length_frames);
-  if (R.world_frame == "triangle") {
+  if (R.world_frame == "triangle" && !tri_obs.empty()) {
     std::vector<Rigid3d> cfw(m);
     for (int c = 0; c < m; ++c) cfw[c] = R.cameras[c].cam_from_world;
     R.triangle_errors = TriangleErrors(st.cameras, cfw, calibrated, tri_obs, ds.triangle);
@@ -1407,8 +1461,9 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
   R.num_observations = rs.total;
   for (int c = 0; c < m; ++c) R.num_partial_observations += rs.partial[c];
   R.num_residuals = 2 * rs.total;
-  R.num_parameters =
-      6 * (st.NumActiveCameras() - 1) + 5 * st.NumActiveFrames() + 3 * st.NumActivePoints();
+  int free_poses = 0;
+  for (int c = 0; c < m; ++c) free_poses += st.camera_active[c] && !st.PoseFixed(c) ? 1 : 0;
+  R.num_parameters = 6 * free_poses + 5 * st.NumActiveFrames() + 3 * st.NumActivePoints();
   if (opt.refine_intrinsics) {
     for (int c = 0; c < m; ++c)
       if (st.camera_active[c])
@@ -1458,6 +1513,10 @@ bool Calibrate(const Dataset& ds, const CalibrateOptions& opt, CalibrationResult
   timer.Done("wand identification");
   // ---- 2. pairwise calibration ----
   std::vector<PairCalibration> pairs;
+  if (opt.from) {
+    // the given poses start the bundle adjustment: no pairwise stage
+    return CalibrateFromPairs(ds, views, pairs, opt, result, error);
+  }
 #ifdef VSN_HAVE_PAIRWISE
   if (!opt.fallback_pairwise) {
     PairwiseOptions pw;
