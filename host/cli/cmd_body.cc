@@ -15,6 +15,7 @@
 
 #include "host/cli/command.h"
 #include "host/cli/stream_args.h"
+#include "host/cli/track_input.h"
 #include "host/lib/args.h"
 #include "host/lib/calibration_io.h"
 #include "host/lib/io_util.h"
@@ -24,12 +25,6 @@
 
 namespace vsn {
 namespace {
-
-std::atomic<bool> g_stop{false};
-
-void OnSignal(int) {
-  g_stop.store(true);
-}
 
 // A marker must be in this share of the frames to belong to the body.
 constexpr double kMinPresence = 0.5;
@@ -164,35 +159,8 @@ int RunDefine(int argc, char** argv) {
       a.sum2 += m.position.cwiseProduct(m.position);
     }
   };
-  LcmInput input;
-  input.on_frame = [&](const CameraFrame& f) { stream.Add(f); };
-  LcmInputOptions in_opt;
-  in_opt.url = live ? source.url : LogUrl(source.log_path);
-  if (!input.Open(in_opt, cameras, &error)) {
-    std::fprintf(stderr, "vsncal body define: %s\n", error.c_str());
-    return 1;
-  }
-  struct sigaction sa = {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  const auto t0 = std::chrono::steady_clock::now();
-  int64_t first_recv = 0;
-  while (!g_stop.load()) {
-    const int r = input.Poll(live ? 50 : 0);
-    if (r < 0) break;
-    if (r == 0 && live) stream.Advance(LiveClockUs());
-    if (input.last_recv_us() && !first_recv) first_recv = input.last_recv_us();
-    if (source.duration > 0) {
-      const double secs =
-          live ? std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
-               : (input.last_recv_us() - first_recv) * 1e-6;
-      if (secs >= source.duration) break;
-    }
-  }
-  stream.Flush();
-  if (!input.Close(&error)) {
+  InputStats input_stats;
+  if (RunTrackInput(source, cameras, &stream, &input_stats, &error) != TrackInputResult::kOk) {
     std::fprintf(stderr, "vsncal body define: %s\n", error.c_str());
     return 1;
   }

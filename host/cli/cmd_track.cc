@@ -19,6 +19,7 @@
 
 #include "host/cli/command.h"
 #include "host/cli/stream_args.h"
+#include "host/cli/track_input.h"
 #include "host/lib/args.h"
 #include "host/lib/calibration_io.h"
 #include "host/lib/io_util.h"
@@ -30,12 +31,6 @@
 
 namespace vsn {
 namespace {
-
-std::atomic<bool> g_stop{false};
-
-void OnSignal(int) {
-  g_stop.store(true);
-}
 
 constexpr char kChannel[] = "VSN_MARKERS3D";
 constexpr char kBodiesChannel[] = "VSN_BODIES";
@@ -254,39 +249,16 @@ int RunTrackCommand(int argc, char** argv) {
     if (bodies_csv) std::fputs(BodiesCsvRows(f, bodies, info).c_str(), bodies_csv);
   };
 
-  LcmInput input;
-  input.on_frame = [&](const CameraFrame& f) { stream.Add(f); };
-  LcmInputOptions in_opt;
-  in_opt.url = live ? source.url : LogUrl(source.log_path);
-  if (!input.Open(in_opt, cameras, &error)) {
-    std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
+  InputStats input_stats;
+  std::string input_error;
+  const TrackInputResult in_result =
+      RunTrackInput(source, cameras, &stream, &input_stats, &input_error);
+  if (in_result == TrackInputResult::kOpenFailed) {
+    std::fprintf(stderr, "vsncal track: %s\n", input_error.c_str());
     return 1;
   }
-
-  struct sigaction sa = {};
-  sa.sa_handler = OnSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-
-  const auto t0 = std::chrono::steady_clock::now();
-  int64_t first_recv = 0;
-  while (!g_stop.load()) {
-    const int r = input.Poll(live ? 50 : 0);
-    if (r < 0) break;
-    if (r == 0 && live) stream.Advance(LiveClockUs());
-    if (input.last_recv_us() && !first_recv) first_recv = input.last_recv_us();
-    if (source.duration > 0) {
-      const double secs =
-          live ? std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
-               : (input.last_recv_us() - first_recv) * 1e-6;
-      if (secs >= source.duration) break;
-    }
-  }
-  stream.Flush();
-  std::string close_error;
-  bool ok = input.Close(&close_error);
-  if (!ok) std::fprintf(stderr, "vsncal track: %s\n", close_error.c_str());
+  bool ok = in_result == TrackInputResult::kOk;
+  if (!ok) std::fprintf(stderr, "vsncal track: %s\n", input_error.c_str());
 
   if (csv && (!ok || !csv_file.Commit(&error))) {
     if (ok) std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
@@ -299,7 +271,7 @@ int RunTrackCommand(int argc, char** argv) {
     ok = false;
   }
   const TrackerStats& ts = stream.tracker().stats();
-  const InputStats& is = input.stats();
+  const InputStats& is = input_stats;
   if (!quiet)
     std::printf(
         "track: %lld frames, %lld markers (%.2f per frame), %lld tracks confirmed, %lld lost, "
