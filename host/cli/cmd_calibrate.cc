@@ -18,6 +18,7 @@
 #include "host/lib/dataset_check.h"
 #include "host/lib/interrupt.h"
 #include "host/lib/path_util.h"
+#include "host/lib/unsync.h"
 
 namespace vsn {
 namespace {
@@ -42,6 +43,9 @@ void Usage(FILE* out) {
       "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
       "  --ceres-ba             global BA by Ceres (SPARSE_SCHUR) instead of vsn's LM\n"
       "                         (the same optimum, slower: a baseline)\n"
+      "  --unsynchronized       free-running cameras: blobs.csv's t column, offsets and\n"
+      "                         rates to the reference camera's clock estimated\n"
+      "                         (host/lib/unsync.h); --fixed-rates holds the rates at 0\n"
       "  --quiet                no tables, no progress lines, only errors\n"
       "  --verbose              time per stage and solver reports on stderr\n"
       "exit status: 0 every camera calibrated and none failed its checks (verdict\n"
@@ -97,6 +101,8 @@ void PrintTables(const CalibrationResult& r) {
 int RunCalibrate(int argc, char** argv) {
   std::string dataset_dir, output, log_path, cameras_dir, wand_path;
   CalibrateOptions opt;
+  UnsyncOptions unsync_opt;
+  bool unsynchronized = false;
   bool quiet = false;
   ArgParser args("vsncal calibrate", argc, argv);
   while (args.Next()) {
@@ -126,6 +132,10 @@ int RunCalibrate(int argc, char** argv) {
       opt.ceres_ba = true;
     } else if (args.Is("--no-partial")) {
       opt.use_partial = false;
+    } else if (args.Is("--unsynchronized")) {
+      unsynchronized = true;
+    } else if (args.Is("--fixed-rates")) {
+      unsync_opt.estimate_rates = false;
     } else if (args.Is("--quiet")) {
       quiet = true;
     } else if (args.Is("--verbose")) {
@@ -209,9 +219,33 @@ int RunCalibrate(int argc, char** argv) {
   }
   CalibrationResult result;
   opt.progress = !quiet;
-  if (!Calibrate(ds, opt, &result, &err)) {
+  UnsyncReport unsync_report;
+  if (unsynchronized && !ds.has_time) {
+    std::fprintf(stderr,
+                 "vsncal calibrate: --unsynchronized: %s/blobs.csv has no t column (header "
+                 "frame,camera,u,v,t)\n",
+                 dataset_dir.c_str());
+    return 1;
+  }
+  if (unsynchronized
+          ? !CalibrateUnsynchronized(ds, opt, unsync_opt, &result, &unsync_report, &err)
+          : !Calibrate(ds, opt, &result, &err)) {
     std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
     return 1;
+  }
+  if (unsynchronized && !quiet) {
+    std::printf("clocks (t_ref = (1 + rate) t + offset; reference cam%d, frame period %.6f s):\n",
+                opt.reference_camera, unsync_report.period_s);
+    for (int c = 0; c < result.num_cameras; ++c) {
+      const CameraCalibration& cc = result.cameras[c];
+      if (!cc.has_time) {
+        std::printf("  cam%d: no offset found\n", c);
+        continue;
+      }
+      std::printf("  cam%d: coarse %+.6f s, offset %+.7f s (std %.2g s), rate %+.2f ppm (std %.2g)\n",
+                  c, unsync_report.coarse[c].offset_s, cc.time_offset_s, cc.time_offset_std_s,
+                  cc.time_rate * 1e6, cc.time_rate_std * 1e6);
+    }
   }
   if (!result.input_error.empty()) {
     std::fprintf(stderr, "vsncal calibrate: %s; nothing written\n", result.input_error.c_str());

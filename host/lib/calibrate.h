@@ -85,6 +85,15 @@ struct CameraCalibration {
   std::string init;  // how the initial pose was found ("vision graph: 0-3-5", "incremental: ...")
   int dijkstra_parent = -1;      // previous camera on the shortest path
   double dijkstra_distance = 0;  // summed pairwise RMS along it (px)
+  // Free-running cameras (calibrate --unsynchronized, host/lib/unsync.h): the
+  // reference camera's time t_ref = (1 + time_rate) * t + time_offset_s of
+  // this camera's frame time t (blobs.csv's t); standard deviations from the
+  // covariance (-1 when it could not be computed).
+  bool has_time = false;
+  double time_offset_s = 0;
+  double time_offset_std_s = -1;
+  double time_rate = 0;  // fraction (calibration.yaml: time_rate_ppm)
+  double time_rate_std = -1;
 };
 
 struct CalibrationResult {

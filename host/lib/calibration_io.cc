@@ -117,6 +117,11 @@ std::string CalibrationToYaml(const CalibrationResult& r) {
       fs << "observations" << cc.observations;
       fs << "position_std" << ToMat(cc.position_std);
       if (!cc.init.empty()) fs << "initialization" << cc.init;
+      if (cc.has_time) {  // free-running cameras (issue 22): t_ref = (1 + rate) t + offset
+        fs << "time_offset_s" << cc.time_offset_s << "time_offset_std_s" << cc.time_offset_std_s;
+        fs << "time_rate_ppm" << cc.time_rate * 1e6 << "time_rate_std_ppm"
+           << (cc.time_rate_std < 0 ? -1.0 : cc.time_rate_std * 1e6);
+      }
     } else {
       fs << "observations" << cc.observations;
       fs << "calibrated" << 0;
@@ -318,6 +323,19 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
       if (!n["position_std"].empty()) {
         if (!ReadMat(n["position_std"], 3, 1, &s, &why)) return fail(key + ".position_std: " + why);
         cc.position_std = s;
+      }
+      if (!n["time_offset_s"].empty()) {  // free-running cameras (optional)
+        double rate_ppm = 0, rate_std_ppm = -1;
+        if (!ReadFinite(n["time_offset_s"], &cc.time_offset_s) ||
+            (!n["time_offset_std_s"].empty() &&
+             !ReadFinite(n["time_offset_std_s"], &cc.time_offset_std_s)) ||
+            (!n["time_rate_ppm"].empty() && !ReadFinite(n["time_rate_ppm"], &rate_ppm)) ||
+            (!n["time_rate_std_ppm"].empty() &&
+             !ReadFinite(n["time_rate_std_ppm"], &rate_std_ppm)))
+          return fail(key + ".time_offset_s / time_rate_ppm: not finite numbers");
+        cc.has_time = true;
+        cc.time_rate = rate_ppm * 1e-6;
+        cc.time_rate_std = rate_std_ppm < 0 ? -1 : rate_std_ppm * 1e-6;
       }
     }
     const cv::FileNode parents = fs["dijkstra_parent"];

@@ -64,26 +64,31 @@ bool ParseDouble(const std::string& s, double* v) {
 }  // namespace
 
 bool ReadBlobsCsv(const std::string& path, const std::vector<Camera>& cameras,
-                  std::vector<BlobObservation>* blobs, std::string* error) {
+                  std::vector<BlobObservation>* blobs, std::string* error, bool* has_time) {
   std::string text;
   if (!ReadWholeFile(path, &text, error)) return false;
-  return ParseBlobsCsv(text, path, cameras, blobs, error);
+  return ParseBlobsCsv(text, path, cameras, blobs, error, has_time);
 }
 
 namespace {
 
 // One reader for the two observation CSVs (blobs.csv: frame,camera,u,v;
 // points.csv: point,camera,u,v): `key` names the first column; each row
-// gives (id, camera, uv), checked against the camera files.
+// gives (id, camera, uv), checked against the camera files. With `time`
+// (blobs.csv), a fifth header column `t` is read into Row::*time (*has_time
+// set, *line_of_row the line of each row, in input order).
 template <typename Row>
 bool ParseObservationCsv(const std::string& text, const std::string& path, const char* key,
                          const std::vector<Camera>& cameras, std::vector<Row>* rows,
-                         int64_t Row::*id, std::string* error) {
+                         int64_t Row::*id, std::string* error, double Row::*time = nullptr,
+                         bool* has_time = nullptr, std::vector<int>* line_of_row = nullptr) {
   std::istringstream in(text);
   std::string line;
   int line_no = 0;
   bool have_header = false;
+  bool with_time = false;
   rows->clear();
+  if (line_of_row) line_of_row->clear();
   const std::string header = std::string(key) + ",camera,u,v";
   auto fail = [&](const std::string& why) {
     if (error) *error = path + ":" + std::to_string(line_no) + ": " + why;
@@ -101,10 +106,12 @@ bool ParseObservationCsv(const std::string& text, const std::string& path, const
           cols[3] != "v")
         return fail("header must start with " + header);
       have_header = true;
+      with_time = time != nullptr && cols.size() >= 5 && cols[4] == "t";
       continue;
     }
-    if (cols.size() < 4)
-      return fail("expected " + header + ", found " + std::to_string(cols.size()) + " columns");
+    if (cols.size() < (with_time ? 5u : 4u))
+      return fail("expected " + header + (with_time ? ",t" : "") + ", found " +
+                  std::to_string(cols.size()) + " columns");
     Row b;
     int64_t cam = 0;
     if (!ParseInt64(cols[0], &(b.*id)) || b.*id < 0)
@@ -120,15 +127,42 @@ bool ParseObservationCsv(const std::string& text, const std::string& path, const
       return fail("(" + cols[2] + ", " + cols[3] + ") is outside camera " + cols[1] + "'s " +
                   std::to_string(cameras[b.camera].width) + "x" +
                   std::to_string(cameras[b.camera].height) + " image");
+    if (with_time) {
+      if (!ParseDouble(cols[4], &(b.*time))) return fail("t must be a number (seconds)");
+      if (!std::isfinite(b.*time)) return fail("t is not finite");
+    }
     rows->push_back(b);
+    if (line_of_row) line_of_row->push_back(line_no);
   }
   if (!have_header) {
     line_no = 1;
     return fail("empty file: header " + header + " expected");
   }
-  std::stable_sort(rows->begin(), rows->end(), [id](const Row& a, const Row& b) {
+  if (has_time) *has_time = with_time;
+  if (!line_of_row) {
+    std::stable_sort(rows->begin(), rows->end(), [id](const Row& a, const Row& b) {
+      return a.*id != b.*id ? a.*id < b.*id : a.camera < b.camera;
+    });
+    return true;
+  }
+  // The same order, the line numbers carried along.
+  std::vector<size_t> order(rows->size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t i, size_t j) {
+    const Row& a = (*rows)[i];
+    const Row& b = (*rows)[j];
     return a.*id != b.*id ? a.*id < b.*id : a.camera < b.camera;
   });
+  std::vector<Row> sorted;
+  std::vector<int> lines;
+  sorted.reserve(rows->size());
+  lines.reserve(rows->size());
+  for (size_t i : order) {
+    sorted.push_back((*rows)[i]);
+    lines.push_back((*line_of_row)[i]);
+  }
+  *rows = std::move(sorted);
+  *line_of_row = std::move(lines);
   return true;
 }
 
@@ -136,8 +170,41 @@ bool ParseObservationCsv(const std::string& text, const std::string& path, const
 
 bool ParseBlobsCsv(const std::string& text, const std::string& path,
                    const std::vector<Camera>& cameras, std::vector<BlobObservation>* blobs,
-                   std::string* error) {
-  return ParseObservationCsv(text, path, "frame", cameras, blobs, &BlobObservation::frame, error);
+                   std::string* error, bool* has_time) {
+  bool with_time = false;
+  std::vector<int> line_of_row;
+  if (!ParseObservationCsv(text, path, "frame", cameras, blobs, &BlobObservation::frame, error,
+                           &BlobObservation::t, &with_time, &line_of_row))
+    return false;
+  if (has_time) *has_time = with_time;
+  if (!with_time) return true;
+  // The times of one camera: one per frame, increasing with the frame number
+  // (rows are in (frame, camera) order; the previous frame of each camera).
+  struct Last {
+    int64_t frame = -1;
+    double t = 0;
+    int line = 0;
+  };
+  std::vector<Last> last(cameras.size());
+  for (size_t i = 0; i < blobs->size(); ++i) {
+    const BlobObservation& b = (*blobs)[i];
+    Last& l = last[b.camera];
+    auto fail = [&](const std::string& why) {
+      if (error) *error = path + ":" + std::to_string(line_of_row[i]) + ": " + why;
+      return false;
+    };
+    if (l.frame == b.frame && l.t != b.t)
+      return fail("t differs from line " + std::to_string(l.line) + "'s for the same frame " +
+                  std::to_string(b.frame) + " of camera " + std::to_string(b.camera));
+    if (l.frame >= 0 && l.frame != b.frame && !(b.t > l.t))
+      return fail("t of camera " + std::to_string(b.camera) + "'s frame " +
+                  std::to_string(b.frame) + " is not after its frame " + std::to_string(l.frame) +
+                  "'s (line " + std::to_string(l.line) + ")");
+    l.frame = b.frame;
+    l.t = b.t;
+    l.line = line_of_row[i];
+  }
+  return true;
 }
 
 bool ReadPointsCsv(const std::string& path, const std::vector<Camera>& cameras,
@@ -180,13 +247,17 @@ bool WritePointsCsv(const std::string& path, const std::vector<UnpairedObservati
 }
 
 bool WriteBlobsCsv(const std::string& path, const std::vector<BlobObservation>& blobs,
-                   std::string* error) {
-  std::string out = "frame,camera,u,v\n";
-  out.reserve(blobs.size() * 32 + 32);
-  char buf[128];
+                   std::string* error, bool with_time) {
+  std::string out = with_time ? "frame,camera,u,v,t\n" : "frame,camera,u,v\n";
+  out.reserve(blobs.size() * (with_time ? 48 : 32) + 32);
+  char buf[160];
   for (const auto& b : blobs) {
-    std::snprintf(buf, sizeof buf, "%lld,%d,%.7f,%.7f\n", static_cast<long long>(b.frame), b.camera,
-                  b.uv.x(), b.uv.y());
+    if (with_time)
+      std::snprintf(buf, sizeof buf, "%lld,%d,%.7f,%.7f,%.9f\n", static_cast<long long>(b.frame),
+                    b.camera, b.uv.x(), b.uv.y(), b.t);
+    else
+      std::snprintf(buf, sizeof buf, "%lld,%d,%.7f,%.7f\n", static_cast<long long>(b.frame),
+                    b.camera, b.uv.x(), b.uv.y());
     out += buf;
   }
   return AtomicWriteFile(path, out, error);
@@ -330,7 +401,7 @@ bool ReadDataset(const std::string& dir, Dataset* dataset, std::string* error) {
   Dataset d;
   if (!ReadCameraFolder(dir + "/cameras", &d.cameras, error)) return false;
   if (!ReadWandFile(dir + "/wand.yaml", &d.wand, error)) return false;
-  if (!ReadBlobsCsv(dir + "/blobs.csv", d.cameras, &d.blobs, error)) return false;
+  if (!ReadBlobsCsv(dir + "/blobs.csv", d.cameras, &d.blobs, error, &d.has_time)) return false;
   const bool tri_csv = FileExists(dir + "/triangle.csv");
   const bool tri_yaml = FileExists(dir + "/triangle.yaml");
   if (tri_csv != tri_yaml) {
@@ -370,7 +441,7 @@ bool WriteDataset(const std::string& dir, const Dataset& dataset, std::string* e
       return false;
   }
   if (!WriteWandFile(dir + "/wand.yaml", dataset.wand, error)) return false;
-  if (!WriteBlobsCsv(dir + "/blobs.csv", dataset.blobs, error)) return false;
+  if (!WriteBlobsCsv(dir + "/blobs.csv", dataset.blobs, error, dataset.has_time)) return false;
   if (dataset.has_triangle) {
     if (!WriteTriangleFile(dir + "/triangle.yaml", dataset.triangle, error)) return false;
     if (!WriteBlobsCsv(dir + "/triangle.csv", dataset.triangle_blobs, error)) return false;

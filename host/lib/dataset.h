@@ -1,7 +1,9 @@
 // The interchange dataset folder (the format other tools and held-out test
 // sets use; see README "Dataset folder"):
 //   cameras/cam<i>.yaml   i = 0..M-1, OpenCV FileStorage camera files
-//   blobs.csv             frame,camera,u,v[,extra columns ignored]
+//   blobs.csv             frame,camera,u,v[,t][,extra columns ignored]; t (issue 22) = that
+//                         camera's board time of the frame (s, its own clock): free-running
+//                         cameras, `frame` then that camera's own counter
 //   wand.yaml             L_AB, L_BC (3 markers, B between) or markers: 2 and L_AB
 //   triangle.csv          optional, same columns as blobs.csv, static floor triangle
 //   triangle.yaml         optional, markers: 4x3 world coordinates (m), names: [E, F, G, D],
@@ -25,6 +27,8 @@ struct BlobObservation {
   int64_t frame = 0;                             // frame index (the trigger), >= 0
   int camera = 0;                                // camera index, 0..M-1
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();  // pixels, (0,0) = centre of the top-left pixel
+  double t = 0;  // the camera's board time of the frame (s, its own clock); blobs.csv's t column,
+                 // 0 when the file has none (Dataset::has_time)
 };
 
 // One observation of an unpaired point (easyWand's and Argus's "background"
@@ -63,6 +67,7 @@ struct TriangleSpec {
 struct Dataset {
   std::vector<Camera> cameras;
   std::vector<BlobObservation> blobs;  // sorted by (frame, camera)
+  bool has_time = false;  // blobs.csv carries t: free-running cameras (`calibrate --unsynchronized`)
   WandSpec wand;
   bool has_triangle = false;
   std::vector<BlobObservation> triangle_blobs;  // sorted by (frame, camera)
@@ -78,14 +83,19 @@ bool ReadDataset(const std::string& dir, Dataset* dataset, std::string* error);
 // files; each file atomically.
 bool WriteDataset(const std::string& dir, const Dataset& dataset, std::string* error);
 
+// A fifth header column `t` (frame,camera,u,v,t) sets *has_time (optional)
+// and fills BlobObservation::t: finite, the same on every row of one
+// camera-frame, increasing with a camera's frame number (errors name the line).
 bool ReadBlobsCsv(const std::string& path, const std::vector<Camera>& cameras,
-                  std::vector<BlobObservation>* blobs, std::string* error);
+                  std::vector<BlobObservation>* blobs, std::string* error,
+                  bool* has_time = nullptr);
 // The same on text already in memory; `path` only names it in errors.
 bool ParseBlobsCsv(const std::string& text, const std::string& path,
                    const std::vector<Camera>& cameras, std::vector<BlobObservation>* blobs,
-                   std::string* error);
+                   std::string* error, bool* has_time = nullptr);
+// with_time: the 5-column form frame,camera,u,v,t.
 bool WriteBlobsCsv(const std::string& path, const std::vector<BlobObservation>& blobs,
-                   std::string* error);
+                   std::string* error, bool with_time = false);
 // points.csv: header point,camera,u,v; a camera may see a point once.
 bool ReadPointsCsv(const std::string& path, const std::vector<Camera>& cameras,
                    std::vector<UnpairedObservation>* points, std::string* error);

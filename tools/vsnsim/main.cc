@@ -196,6 +196,12 @@ int main(int argc, char** argv) {
     return 0;
   }
 
+  if (scene.free_running && (!log_file.empty() || !frames_dir.empty() || !publish_url.empty())) {
+    std::fprintf(stderr,
+                 "vsnsim: free-running cameras (unsync=1) give a dataset folder only (--out), "
+                 "not --log, --frames-dir or --publish\n");
+    return vsn::kExitUsage;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   SimResult result;
   if (!Simulate(scene, &result, &error)) {

@@ -476,12 +476,17 @@ bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
   s.num_points = static_cast<int>(points);
   if (!GetInt(&o, "triangle", 0, 1, &triangle, error)) return false;
   if (!GetInt(&o, "clean", 0, 1, &clean, error)) return false;
+  int64_t unsync = 0, timestamps = 0;
+  if (!GetInt(&o, "unsync", 0, 1, &unsync, error)) return false;
+  if (!GetInt(&o, "timestamps", 0, 1, &timestamps, error)) return false;
+  s.free_running = unsync != 0;
+  s.write_time = timestamps != 0;
   s.num_frames = static_cast<int>(frames);
   if (triangle && !s.has_triangle) DefaultTriangle(&s);
   s.has_triangle = triangle != 0;
   Imperfections& imp = s.imperfections;
   if (clean) imp = Imperfections();
-  double clock = -1;
+  double clock = -1, rate_ppm = -1;
   if (!GetDouble(&o, "fps", &s.fps, error) || !GetDouble(&o, "noise", &imp.pixel_noise, error) ||
       !GetDouble(&o, "spurious", &imp.spurious_rate, error) ||
       !GetDouble(&o, "drop", &imp.drop_rate, error) ||
@@ -493,6 +498,7 @@ bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
       !GetDouble(&o, "misplaced", &imp.misplaced_rate, error) ||
       !GetDouble(&o, "intrinsics_error", &imp.intrinsics_error, error) ||
       !GetDouble(&o, "clock_offset", &clock, error) ||
+      !GetDouble(&o, "rate_ppm", &rate_ppm, error) ||
       !GetDouble(&o, "speed", &s.wand_speed, error) ||
       !GetDouble(&o, "max_range", &s.max_range_m, error))
     return false;
@@ -501,6 +507,24 @@ bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
     imp.clock_offset_s.clear();
     for (size_t i = 0; i < s.cameras.size(); ++i)
       imp.clock_offset_s.push_back(rng.Uniform(-clock, clock));
+  }
+  // Free-running cameras: phases uniform over one frame period, rate errors
+  // uniform in +-rate_ppm (issue 22).
+  if (s.free_running) {
+    Rng rng(Hash(s.seed, kStreamPreset, 3));
+    imp.phase_s.clear();
+    for (size_t i = 0; i < s.cameras.size(); ++i)
+      imp.phase_s.push_back(std::min(rng.Uniform(0, 1.0 / s.fps), std::nextafter(1.0 / s.fps, 0)));
+  }
+  if (rate_ppm >= 0) {
+    if (!s.free_running) {
+      if (error) *error = "preset option rate_ppm needs unsync=1";
+      return false;
+    }
+    Rng rng(Hash(s.seed, kStreamPreset, 4));
+    imp.rate_ppm.clear();
+    for (size_t i = 0; i < s.cameras.size(); ++i)
+      imp.rate_ppm.push_back(rng.Uniform(-rate_ppm, rate_ppm));
   }
   for (const auto& kv : o.kv) {
     if (!o.used.count(kv.first)) {

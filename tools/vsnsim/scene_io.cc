@@ -165,6 +165,14 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
         !rd.Int(fs["max_blobs"], "max_blobs", &s.max_blobs, false) ||
         !rd.Int(fs["points"], "points", &s.num_points, false))
       return false;
+    int free_running = 0, write_time = 0;
+    if (!rd.Int(fs["free_running"], "free_running", &free_running, false) ||
+        !rd.Int(fs["write_time"], "write_time", &write_time, false))
+      return false;
+    if (free_running < 0 || free_running > 1 || write_time < 0 || write_time > 1)
+      return rd.Fail("free_running", "free_running and write_time must be 0 or 1");
+    s.free_running = free_running != 0;
+    s.write_time = write_time != 0;
     if (s.num_points < 0 || s.num_points > 1000000) return rd.Fail("points", "must be in 0..10^6");
     const cv::FileNode cams = fs["cameras"];
     if (!cams.isSeq() || cams.size() == 0)
@@ -248,7 +256,11 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
           !rd.Number(imp["misplaced_rate"], "imperfections.misplaced_rate", &p.misplaced_rate,
                      false) ||
           !rd.Number(imp["intrinsics_error"], "imperfections.intrinsics_error", &p.intrinsics_error,
-                     false))
+                     false) ||
+          !rd.Numbers(imp["phase_s"], "imperfections.phase_s", static_cast<int>(s.cameras.size()),
+                      &p.phase_s, false) ||
+          !rd.Numbers(imp["rate_ppm"], "imperfections.rate_ppm",
+                      static_cast<int>(s.cameras.size()), &p.rate_ppm, false))
         return false;
     }
     std::string why;
@@ -314,7 +326,13 @@ bool WriteScene(const std::string& path, const Scene& s, std::string* error) {
   if (!p.clock_offset_s.empty())
     WriteNumbers(fs, "clock_offset_s", p.clock_offset_s.data(),
                  static_cast<int>(p.clock_offset_s.size()));
+  if (!p.phase_s.empty())
+    WriteNumbers(fs, "phase_s", p.phase_s.data(), static_cast<int>(p.phase_s.size()));
+  if (!p.rate_ppm.empty())
+    WriteNumbers(fs, "rate_ppm", p.rate_ppm.data(), static_cast<int>(p.rate_ppm.size()));
   fs << "}";
+  if (s.free_running) fs << "free_running" << 1;
+  if (s.write_time) fs << "write_time" << 1;
   if (!s.wand_path.empty()) {
     std::vector<double> flat;
     for (const auto& mk : s.wand_path)

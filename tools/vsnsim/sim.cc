@@ -217,8 +217,7 @@ Motion MakeMotion(const Scene& scene) {
   return m;
 }
 
-void WandAt(const Scene& scene, const Motion& m, int64_t frame, std::vector<Eigen::Vector3d>* out) {
-  const double t = static_cast<double>(frame) / scene.fps;
+void WandAtTime(const Scene& scene, const Motion& m, double t, std::vector<Eigen::Vector3d>* out) {
   const double margin = 0.5 * scene.wand.Length() + scene.marker_radius_m;
   Eigen::Vector3d centre, dir;
   for (int a = 0; a < 3; ++a) {
@@ -234,6 +233,10 @@ void WandAt(const Scene& scene, const Motion& m, int64_t frame, std::vector<Eige
   const Eigen::Vector3d a = centre - 0.5 * scene.wand.Length() * dir;
   out->clear();
   for (double off : scene.wand.Offsets()) out->push_back(a + off * dir);
+}
+
+void WandAt(const Scene& scene, const Motion& m, int64_t frame, std::vector<Eigen::Vector3d>* out) {
+  WandAtTime(scene, m, static_cast<double>(frame) / scene.fps, out);
 }
 
 // Unpaired background points: candidates uniform in the volume grown by 10 %
@@ -328,6 +331,12 @@ std::vector<Eigen::Vector3d> WandMarkersAt(const Scene& scene, int64_t frame) {
   if (!scene.wand_path.empty()) return scene.wand_path.at(static_cast<size_t>(frame));
   std::vector<Eigen::Vector3d> out;
   WandAt(scene, MakeMotion(scene), frame, &out);
+  return out;
+}
+
+std::vector<Eigen::Vector3d> WandMarkersAtTime(const Scene& scene, double time_s) {
+  std::vector<Eigen::Vector3d> out;
+  WandAtTime(scene, MakeMotion(scene), time_s, &out);
   return out;
 }
 
@@ -438,6 +447,18 @@ bool ValidateScene(const Scene& s, std::string* error) {
   }
   if (!imp.clock_offset_s.empty() && imp.clock_offset_s.size() != s.cameras.size())
     return fail("clock_offset_s needs one value per camera");
+  if (!imp.phase_s.empty() && imp.phase_s.size() != s.cameras.size())
+    return fail("phase_s needs one value per camera");
+  if (!imp.rate_ppm.empty() && imp.rate_ppm.size() != s.cameras.size())
+    return fail("rate_ppm needs one value per camera");
+  for (double ph : imp.phase_s)
+    if (!(ph >= 0) || !(ph < 1.0 / s.fps)) return fail("phase_s must be in [0, 1/fps)");
+  for (double r : imp.rate_ppm)
+    if (!(std::abs(r) <= 1000)) return fail("rate_ppm must be within +-1000");
+  for (double o : imp.clock_offset_s)
+    if (!(std::abs(o) <= 1e6)) return fail("clock_offset_s must be within +-1e6 s");
+  if (s.free_running && !s.wand_path.empty())
+    return fail("free-running cameras need the wand motion, not a wand_path");
   for (const Box& b : s.occluders)
     for (int a = 0; a < 3; ++a)
       if (!(b.max[a] >= b.min[a])) return fail("occluder with max below min");
@@ -482,6 +503,59 @@ bool Simulate(const Scene& scene, SimResult* out, std::string* error) {
   d.blobs.reserve(bound);
   truth.blobs.reserve(bound);
   truth.wand_markers.reserve(scene.num_frames);
+  // Per camera its clock (free-running or time-stamped scenes).
+  const Imperfections& imp = scene.imperfections;
+  const bool timed = scene.free_running || scene.write_time;
+  const double period = 1.0 / scene.fps;
+  if (timed) {
+    for (int c = 0; c < M; ++c) {
+      Truth::Clock k;
+      k.offset_s = c < static_cast<int>(imp.clock_offset_s.size()) ? imp.clock_offset_s[c] : 0.0;
+      if (scene.free_running) {
+        k.rate = c < static_cast<int>(imp.rate_ppm.size()) ? imp.rate_ppm[c] * 1e-6 : 0.0;
+        k.phase_s = c < static_cast<int>(imp.phase_s.size()) ? imp.phase_s[c] : 0.0;
+      }
+      truth.clocks.push_back(k);
+    }
+    d.has_time = true;
+  }
+  // True time of camera c's frame j, and the board time it is stamped with.
+  auto true_time = [&](int c, int64_t j) {
+    if (!scene.free_running) return static_cast<double>(j) * period;
+    return truth.clocks[c].phase_s + static_cast<double>(j) * period / (1.0 + truth.clocks[c].rate);
+  };
+  auto board_time = [&](int c, int64_t j) {
+    double jitter = 0;
+    if (imp.jitter_s > 0) {
+      Rng jr(Hash(scene.seed, kStreamJitter, static_cast<uint64_t>(j), static_cast<uint64_t>(c)));
+      jitter = imp.jitter_s * jr.Gaussian();
+    }
+    const Truth::Clock& k = truth.clocks[c];
+    return (1.0 + k.rate) * true_time(c, j) + k.offset_s + jitter;
+  };
+  // One camera-frame: the markers projected and emitted (blobs, labels).
+  auto emit = [&](int c, int64_t f, const std::vector<Eigen::Vector3d>& mk) {
+    if (scene.imperfections.frame_drop_rate > 0 && TimingOf(scene, c, f).dropped) {
+      truth.dropped_frames.push_back({f, c});
+      return;
+    }
+    projs.clear();
+    for (int k = 0; k < static_cast<int>(mk.size()); ++k) {
+      Eigen::Vector2d uv;
+      double dist = 0;
+      if (ProjectCached(scene, caches[c], mk[k], &uv, &dist))
+        projs.push_back({k, uv, caches[c].focal * scene.marker_radius_m / dist});
+    }
+    if (projs.empty() && !(scene.imperfections.spurious_rate > 0)) return;
+    const size_t first = d.blobs.size();
+    if (EmitCameraFrame(scene, c, f, static_cast<uint64_t>(f), &projs, &d.blobs, &truth.blobs,
+                        &scratch))
+      truth.overflow_frames.push_back({f, c});
+    if (timed) {
+      const double t = board_time(c, f);
+      for (size_t i = first; i < d.blobs.size(); ++i) d.blobs[i].t = t;
+    }
+  };
   for (int64_t f = 0; f < scene.num_frames; ++f) {
     if (scene.wand_path.empty())
       WandAt(scene, motion, f, &markers);
@@ -489,23 +563,22 @@ bool Simulate(const Scene& scene, SimResult* out, std::string* error) {
       markers = scene.wand_path[static_cast<size_t>(f)];
     truth.wand_frames.push_back(f);
     truth.wand_markers.push_back(markers);
+    if (scene.free_running) continue;
+    for (int c = 0; c < M; ++c) emit(c, f, markers);
+  }
+  // Free-running: each camera's own frames j = 0, 1, ... while its true time
+  // is inside the capture (rows in (frame, camera) order as the dataset's).
+  const double duration = static_cast<double>(scene.num_frames) * period;
+  for (int64_t j = 0; scene.free_running; ++j) {
+    bool any = false;
     for (int c = 0; c < M; ++c) {
-      if (scene.imperfections.frame_drop_rate > 0 && TimingOf(scene, c, f).dropped) {
-        truth.dropped_frames.push_back({f, c});
-        continue;
-      }
-      projs.clear();
-      for (int k = 0; k < static_cast<int>(markers.size()); ++k) {
-        Eigen::Vector2d uv;
-        double dist = 0;
-        if (ProjectCached(scene, caches[c], markers[k], &uv, &dist))
-          projs.push_back({k, uv, caches[c].focal * scene.marker_radius_m / dist});
-      }
-      if (projs.empty() && !(scene.imperfections.spurious_rate > 0)) continue;
-      if (EmitCameraFrame(scene, c, f, static_cast<uint64_t>(f), &projs, &d.blobs, &truth.blobs,
-                          &scratch))
-        truth.overflow_frames.push_back({f, c});
+      const double tt = true_time(c, j);
+      if (!(tt < duration)) continue;
+      any = true;
+      WandAtTime(scene, motion, tt, &markers);
+      emit(c, j, markers);
     }
+    if (!any) break;
   }
 
   if (scene.has_triangle) {

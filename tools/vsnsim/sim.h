@@ -53,6 +53,12 @@ struct Imperfections {
                                 // (label -3; it stays a blob)
   double intrinsics_error = 0;  // the dataset's fx, fy are the true ones times (1 +- this), sign
                                 // random per camera; the simulation uses the true ones
+  // Free-running cameras (issue 22; Scene::free_running): per camera its
+  // first frame's true time (s, in [0, 1/fps)) and its clock's rate error
+  // (ppm). Empty = 0. With free_running, clock_offset_s is the offset of the
+  // board clock the dataset's t column reads: t = (1 + rate) * time + offset.
+  std::vector<double> phase_s;
+  std::vector<double> rate_ppm;
 };
 
 struct Scene {
@@ -80,6 +86,13 @@ struct Scene {
   // when non-empty it replaces the motion and num_frames == wand_path.size().
   std::vector<std::vector<Eigen::Vector3d>> wand_path;
   int num_points = 0;  // unpaired background points seen by >= 2 cameras (points.csv)
+  // Issue 22: no common trigger. Camera c's frame j is taken at true time
+  // phase_c + j / (fps (1 + rate_c)) (its own counter j from 0; frames while
+  // the time is below num_frames / fps) and stamped with its board clock
+  // (1 + rate_c) time + offset_c (+ jitter). The dataset gets the t column.
+  // Not with wand_path, the LCM log, live output or rendering.
+  bool free_running = false;
+  bool write_time = false;  // triggered cameras too: blobs.csv's t = frame / fps + clock offset
 };
 
 // Built-in scenes. `spec` is a preset name optionally followed by options:
@@ -129,6 +142,15 @@ struct Truth {
   std::vector<CameraFrame> overflow_frames;  // camera-frames capped at max_blobs
   std::vector<Camera> cameras;               // the true intrinsics (the dataset's may be off)
   std::vector<Eigen::Vector3d> points;       // unpaired point i (dataset.points id i), world m
+  // Per camera its clock and first frame (free_running / write_time scenes;
+  // empty otherwise): board time = (1 + rate) * true time + offset_s, frame
+  // 0 at true time phase_s. truth/clocks.csv: camera,offset_s,rate_ppm,phase_s.
+  struct Clock {
+    double offset_s = 0;
+    double rate = 0;  // fraction (1e-6 = 1 ppm)
+    double phase_s = 0;
+  };
+  std::vector<Clock> clocks;
 };
 
 struct SimResult {
@@ -159,6 +181,8 @@ Rigid3d LookAt(const Eigen::Vector3d& position, const Eigen::Vector3d& target, d
 
 // World positions of the wand's markers (A, B[, C]) at trigger `frame`.
 std::vector<Eigen::Vector3d> WandMarkersAt(const Scene& scene, int64_t frame);
+// ... at a true time (s; the motion, not wand_path).
+std::vector<Eigen::Vector3d> WandMarkersAtTime(const Scene& scene, double time_s);
 
 // True when the world point is seen by the camera: in front, within the
 // model's monotonic range, inside the image, within range, not occluded.

@@ -114,6 +114,18 @@ bool WriteTruth(const std::string& dir, const Truth& truth, const Scene& scene,
     }
     if (!AtomicWriteFile(dir + "/dropped_frames.csv", out, error)) return false;
   }
+  if (!truth.clocks.empty()) {
+    // Board time = (1 + rate) * true time + offset; frame 0 at true time phase.
+    std::string out = "camera,offset_s,rate_ppm,phase_s\n";
+    char buf[128];
+    for (size_t c = 0; c < truth.clocks.size(); ++c) {
+      const Truth::Clock& k = truth.clocks[c];
+      std::snprintf(buf, sizeof buf, "%zu,%.12g,%.9g,%.12g\n", c, k.offset_s, k.rate * 1e6,
+                    k.phase_s);
+      out += buf;
+    }
+    if (!AtomicWriteFile(dir + "/clocks.csv", out, error)) return false;
+  }
   return WriteScene(dir + "/scene.yaml", scene, error);
 }
 
