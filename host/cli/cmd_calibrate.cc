@@ -45,7 +45,7 @@ void Usage(FILE* out) {
       "                         (the same optimum, slower: a baseline)\n"
       "  --unsynchronized       free-running cameras: blobs.csv's t column, offsets and\n"
       "                         rates to the reference camera's clock estimated\n"
-      "                         (host/lib/unsync.h); --fixed-rates holds the rates at 0\n"
+      "                         (host/lib/unsync.h); --time-rates also estimates rates\n"
       "  --quiet                no tables, no progress lines, only errors\n"
       "  --verbose              time per stage and solver reports on stderr\n"
       "exit status: 0 every camera calibrated and none failed its checks (verdict\n"
@@ -134,8 +134,8 @@ int RunCalibrate(int argc, char** argv) {
       opt.use_partial = false;
     } else if (args.Is("--unsynchronized")) {
       unsynchronized = true;
-    } else if (args.Is("--fixed-rates")) {
-      unsync_opt.estimate_rates = false;
+    } else if (args.Is("--time-rates")) {
+      unsync_opt.estimate_rates = true;
     } else if (args.Is("--quiet")) {
       quiet = true;
     } else if (args.Is("--verbose")) {

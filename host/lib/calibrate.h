@@ -92,7 +92,8 @@ struct CameraCalibration {
   bool has_time = false;
   double time_offset_s = 0;
   double time_offset_std_s = -1;
-  double time_rate = 0;  // fraction (calibration.yaml: time_rate_ppm)
+  bool has_rate = false;  // the rate was estimated (else held at 0 and not written)
+  double time_rate = 0;   // fraction (calibration.yaml: time_rate_ppm)
   double time_rate_std = -1;
 };
 

@@ -119,8 +119,9 @@ std::string CalibrationToYaml(const CalibrationResult& r) {
       if (!cc.init.empty()) fs << "initialization" << cc.init;
       if (cc.has_time) {  // free-running cameras (issue 22): t_ref = (1 + rate) t + offset
         fs << "time_offset_s" << cc.time_offset_s << "time_offset_std_s" << cc.time_offset_std_s;
-        fs << "time_rate_ppm" << cc.time_rate * 1e6 << "time_rate_std_ppm"
-           << (cc.time_rate_std < 0 ? -1.0 : cc.time_rate_std * 1e6);
+        if (cc.has_rate)
+          fs << "time_rate_ppm" << cc.time_rate * 1e6 << "time_rate_std_ppm"
+             << (cc.time_rate_std < 0 ? -1.0 : cc.time_rate_std * 1e6);
       }
     } else {
       fs << "observations" << cc.observations;
@@ -334,6 +335,7 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
              !ReadFinite(n["time_rate_std_ppm"], &rate_std_ppm)))
           return fail(key + ".time_offset_s / time_rate_ppm: not finite numbers");
         cc.has_time = true;
+        cc.has_rate = !n["time_rate_ppm"].empty();
         cc.time_rate = rate_ppm * 1e-6;
         cc.time_rate_std = rate_std_ppm < 0 ? -1 : rate_std_ppm * 1e-6;
       }

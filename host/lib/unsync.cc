@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <memory>
 
@@ -223,8 +222,6 @@ bool CoarseOffsets(const Dataset& ds, const WandObservations& views, int referen
       int n = 0;
       const double e = EpipolarCost(sample, C, d, &n);
       if (n < options.min_common_frames) return;
-      if (std::getenv("VSN_UNSYNC_DEBUG"))
-        std::fprintf(stderr, "dbg %d-%d %.3f %g %d\n", b, c, d, e, n);
       if (e < best) {
         best = e;
         best_d = d;
@@ -412,6 +409,26 @@ struct NodeMarkerReprojection {
   }
 };
 
+// Motion prior: the second difference of a wand marker (point + s dir) over
+// three consecutive nodes, divided by its std (m) and times the pixel sigma:
+// without it the nodes' alternating (Nyquist) pattern, which a uniform
+// Catmull-Rom spline does not show half-way between nodes, fits the noise
+// and biases the offsets towards half a frame.
+struct SecondDifferencePrior {
+  double s = 0;       // marker distance from A (m)
+  double weight = 0;  // sigma_px / std (px per m)
+
+  template <typename T>
+  bool operator()(const T* n0, const T* n1, const T* n2, T* residuals) const {
+    for (int i = 0; i < 3; ++i) {
+      const T x0 = n0[i] + T(s) * n0[3 + i], x1 = n1[i] + T(s) * n1[3 + i],
+              x2 = n2[i] + T(s) * n2[3 + i];
+      residuals[i] = T(weight) * (x0 - T(2) * x1 + x2);
+    }
+    return true;
+  }
+};
+
 struct Obs {
   int camera = 0;
   int64_t frame = 0;  // the camera's own frame
@@ -559,6 +576,7 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   };
   int num_residuals = 0, num_params = 0;
   std::unique_ptr<ceres::Problem> problem;
+  double prior_weight = 0;  // set below from the pixel sigma
   auto build = [&](ceres::LossFunction* loss_proto_scale, double huber) {
     ceres::Problem::Options po;
     problem = std::make_unique<ceres::Problem>(po);
@@ -608,6 +626,22 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
       }
       num_residuals += 2;
     }
+    // The motion prior on every three consecutive nodes in the problem.
+    for (const auto& [k, i] : node_of) {
+      if (!node_used[i] || unsync.accel_std_mps2 <= 0) continue;
+      auto prev = node_of.find(k - 1), next = node_of.find(k + 1);
+      if (prev == node_of.end() || next == node_of.end() || !node_used[prev->second] ||
+          !node_used[next->second])
+        continue;
+      for (double sm : {0.0, offsets.back()}) {
+        auto* f = new SecondDifferencePrior();
+        f->s = sm;
+        f->weight = prior_weight;
+        problem->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<SecondDifferencePrior, 3, 6, 6, 6>(f), nullptr,
+            nodes[prev->second].data(), nodes[i].data(), nodes[next->second].data());
+      }
+    }
     num_params = 0;
     for (size_t i = 0; i < nodes.size(); ++i) {
       if (!node_used[i]) continue;
@@ -654,7 +688,9 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
     return 1.4826 * e[e.size() / 2];
   };
   assign();
-  const double huber = std::max(options.robust_scale_px, 2.0 * robust_sigma());
+  const double sigma0 = robust_sigma();
+  prior_weight = sigma0 / (unsync.accel_std_mps2 * P * P);
+  const double huber = std::max(options.robust_scale_px, 2.0 * sigma0);
   build(nullptr, huber);
   if (!solve()) {
     if (error) *error = "continuous-time bundle adjustment failed: " + *error;
@@ -764,12 +800,14 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
     }
     const Rigid3d cam_from_ref = c == ref ? Rigid3d() : poses[c].ToRigid();
     cc.cam_from_world = cam_from_ref * R.ref_from_world;
+    R.state.cam_from_ref[c] = cam_from_ref;  // (its frames and observations: the initial ones)
     cc.rms_px = std::sqrt(ss[c] / cnt[c]);
     cc.observations = cnt[c];
     cc.partial_observations = 0;
     all += ss[c];
     n_all += cnt[c];
     cc.has_time = true;
+    cc.has_rate = unsync.estimate_rates;
     if (c == ref) {
       cc.time_offset_s = 0;
       cc.time_rate = 0;

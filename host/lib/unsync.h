@@ -25,7 +25,10 @@
 //      camera's frame, its pose the identity), each camera's observation of
 //      its frame j compared with the projection of the wand interpolated by
 //      a uniform Catmull-Rom spline over the four nodes around its corrected
-//      time; offsets (and rates) as parameters; Huber pass, outliers
+//      time; offsets (and rates) as parameters; a weak motion prior on the
+//      nodes' second differences (accel_std_mps2; without it the nodes'
+//      alternating pattern fits the noise and biases the offsets towards half
+//      a frame); Huber pass, outliers
 //      (> 5 sigma), squared-loss passes until the spline segments stay;
 //      standard deviations from the covariance (ceres::Covariance, scaled by
 //      sigma^2 = SSR / (n - p)).
@@ -41,13 +44,16 @@
 namespace vsn {
 
 struct UnsyncOptions {
-  bool estimate_rates = true;        // rates as BA parameters (else held at 0)
+  bool estimate_rates = false;       // rates as BA parameters (else held at 0; see README:
+                                     // on short recordings they do not converge yet)
   int min_common_frames = 30;        // coarse search: interpolated views a candidate needs
   int coarse_max_frames = 200;       // reference frames used per candidate (evenly spread)
   double min_overlap = 0.3;          // candidate offsets overlap the recordings by this fraction
   int max_passes = 4;                // squared-loss passes (segments re-assigned between)
   int max_iterations = 100;          // LM iterations per pass
   double outlier_sigmas = 5.0;       // observations off by more are left out of the final passes
+  double accel_std_mps2 = 20.0;      // motion prior: std of a marker's acceleration (m/s^2) in
+                                     // the nodes' second differences (0 = none)
   bool nearest_only = false;         // baseline: pair nearest frames, no continuous BA
   bool compute_covariance = true;    // standard deviations of offsets, rates and centres
 };
