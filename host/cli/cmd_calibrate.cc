@@ -227,9 +227,8 @@ int RunCalibrate(int argc, char** argv) {
                  dataset_dir.c_str());
     return 1;
   }
-  if (unsynchronized
-          ? !CalibrateUnsynchronized(ds, opt, unsync_opt, &result, &unsync_report, &err)
-          : !Calibrate(ds, opt, &result, &err)) {
+  if (unsynchronized ? !CalibrateUnsynchronized(ds, opt, unsync_opt, &result, &unsync_report, &err)
+                     : !Calibrate(ds, opt, &result, &err)) {
     std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
     return 1;
   }
@@ -242,9 +241,10 @@ int RunCalibrate(int argc, char** argv) {
         std::printf("  cam%d: no offset found\n", c);
         continue;
       }
-      std::printf("  cam%d: coarse %+.6f s, offset %+.7f s (std %.2g s), rate %+.2f ppm (std %.2g)\n",
-                  c, unsync_report.coarse[c].offset_s, cc.time_offset_s, cc.time_offset_std_s,
-                  cc.time_rate * 1e6, cc.time_rate_std * 1e6);
+      std::printf(
+          "  cam%d: coarse %+.6f s, offset %+.7f s (std %.2g s), rate %+.2f ppm (std %.2g)\n", c,
+          unsync_report.coarse[c].offset_s, cc.time_offset_s, cc.time_offset_std_s,
+          cc.time_rate * 1e6, cc.time_rate_std * 1e6);
     }
   }
   if (!result.input_error.empty()) {

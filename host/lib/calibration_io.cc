@@ -331,8 +331,7 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
             (!n["time_offset_std_s"].empty() &&
              !ReadFinite(n["time_offset_std_s"], &cc.time_offset_std_s)) ||
             (!n["time_rate_ppm"].empty() && !ReadFinite(n["time_rate_ppm"], &rate_ppm)) ||
-            (!n["time_rate_std_ppm"].empty() &&
-             !ReadFinite(n["time_rate_std_ppm"], &rate_std_ppm)))
+            (!n["time_rate_std_ppm"].empty() && !ReadFinite(n["time_rate_std_ppm"], &rate_std_ppm)))
           return fail(key + ".time_offset_s / time_rate_ppm: not finite numbers");
         cc.has_time = true;
         cc.has_rate = !n["time_rate_ppm"].empty();

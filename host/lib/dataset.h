@@ -67,7 +67,8 @@ struct TriangleSpec {
 struct Dataset {
   std::vector<Camera> cameras;
   std::vector<BlobObservation> blobs;  // sorted by (frame, camera)
-  bool has_time = false;  // blobs.csv carries t: free-running cameras (`calibrate --unsynchronized`)
+  bool has_time =
+      false;  // blobs.csv carries t: free-running cameras (`calibrate --unsynchronized`)
   WandSpec wand;
   bool has_triangle = false;
   std::vector<BlobObservation> triangle_blobs;  // sorted by (frame, camera)

@@ -36,8 +36,8 @@ struct View {
 // row) for nearest-frame pairing.
 struct CameraTimes {
   std::vector<View> views;
-  std::vector<int64_t> frames;  // distinct frames with rows, increasing
-  std::vector<double> times;    // their t
+  std::vector<int64_t> frames;                  // distinct frames with rows, increasing
+  std::vector<double> times;                    // their t
   std::vector<std::pair<size_t, size_t>> rows;  // [first, last) rows of ds.blobs
   double t_min = 0, t_max = 0;
 };
@@ -76,8 +76,10 @@ std::vector<CameraTimes> GatherTimes(const Dataset& ds, const WandObservations& 
     for (int k = 0; k < 3; ++k) {
       v.uv[k] = w.obs[i + k].uv;
       const auto b = ds.cameras[o.camera].CamFromImg(v.uv[k]);
-      if (!b) ok = false;
-      else v.bearing[k] = *b;
+      if (!b)
+        ok = false;
+      else
+        v.bearing[k] = *b;
     }
     if (ok) out[o.camera].views.push_back(v);
     i += 3;
@@ -122,8 +124,8 @@ void FitLine(const CameraTimes& c, double* a, double* P) {
 // frames around it, both seen whole). False when there are none.
 bool InterpolateView(const CameraTimes& c, double tc, View* out) {
   const auto& v = c.views;
-  auto it = std::upper_bound(v.begin(), v.end(), tc,
-                             [](double t, const View& x) { return t < x.t; });
+  auto it =
+      std::upper_bound(v.begin(), v.end(), tc, [](double t, const View& x) { return t < x.t; });
   if (it == v.begin() || it == v.end()) return false;
   const View& b = *it;
   const View& a = *(it - 1);
@@ -449,8 +451,9 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   const int ref = options.reference_camera;
   if (!ds.has_time) {
     if (error)
-      *error = "--unsynchronized needs the frame times: blobs.csv has no t column "
-               "(header frame,camera,u,v,t)";
+      *error =
+          "--unsynchronized needs the frame times: blobs.csv has no t column "
+          "(header frame,camera,u,v,t)";
     return false;
   }
   if (ds.wand.markers != 3) {
@@ -613,8 +616,8 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
           f->dt_bar = o.t - t_bar[o.camera];
           f->period = P;
           return static_cast<ceres::CostFunction*>(
-              new ceres::AutoDiffCostFunction<SplineMarkerReprojection<Model>, 2, 4, 3, 2, 6, 6,
-                                              6, 6>(f));
+              new ceres::AutoDiffCostFunction<SplineMarkerReprojection<Model>, 2, 4, 3, 2, 6, 6, 6,
+                                              6>(f));
         });
         int n[4];
         for (int k = 0; k < 4; ++k) n[k] = node_of.at(o.segment - 1 + k);
@@ -645,9 +648,9 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
     num_params = 0;
     for (size_t i = 0; i < nodes.size(); ++i) {
       if (!node_used[i]) continue;
-      problem->SetManifold(nodes[i].data(),
-                           new ceres::ProductManifold<ceres::EuclideanManifold<3>,
-                                                      ceres::SphereManifold<3>>());
+      problem->SetManifold(
+          nodes[i].data(),
+          new ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::SphereManifold<3>>());
       num_params += 5;
     }
     for (int c = 0; c < m; ++c) {
@@ -821,7 +824,8 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
     const Eigen::Matrix2d& C = clock_cov[c];
     if (C(0, 0) >= 0) {
       const double tb = t_bar[c];
-      cc.time_offset_std_s = std::sqrt(std::max(0.0, C(0, 0) - 2 * tb * C(0, 1) + tb * tb * C(1, 1)));
+      cc.time_offset_std_s =
+          std::sqrt(std::max(0.0, C(0, 0) - 2 * tb * C(0, 1) + tb * tb * C(1, 1)));
       cc.time_rate_std = unsync.estimate_rates ? std::sqrt(std::max(0.0, C(1, 1))) : 0;
     }
     if (centre_cov[c](0, 0) >= 0) {

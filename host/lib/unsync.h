@@ -44,18 +44,18 @@
 namespace vsn {
 
 struct UnsyncOptions {
-  bool estimate_rates = false;       // rates as BA parameters (else held at 0; see README:
-                                     // on short recordings they do not converge yet)
-  int min_common_frames = 30;        // coarse search: interpolated views a candidate needs
-  int coarse_max_frames = 200;       // reference frames used per candidate (evenly spread)
-  double min_overlap = 0.3;          // candidate offsets overlap the recordings by this fraction
-  int max_passes = 4;                // squared-loss passes (segments re-assigned between)
-  int max_iterations = 100;          // LM iterations per pass
-  double outlier_sigmas = 5.0;       // observations off by more are left out of the final passes
-  double accel_std_mps2 = 20.0;      // motion prior: std of a marker's acceleration (m/s^2) in
-                                     // the nodes' second differences (0 = none)
-  bool nearest_only = false;         // baseline: pair nearest frames, no continuous BA
-  bool compute_covariance = true;    // standard deviations of offsets, rates and centres
+  bool estimate_rates = false;     // rates as BA parameters (else held at 0; see README:
+                                   // on short recordings they do not converge yet)
+  int min_common_frames = 30;      // coarse search: interpolated views a candidate needs
+  int coarse_max_frames = 200;     // reference frames used per candidate (evenly spread)
+  double min_overlap = 0.3;        // candidate offsets overlap the recordings by this fraction
+  int max_passes = 4;              // squared-loss passes (segments re-assigned between)
+  int max_iterations = 100;        // LM iterations per pass
+  double outlier_sigmas = 5.0;     // observations off by more are left out of the final passes
+  double accel_std_mps2 = 20.0;    // motion prior: std of a marker's acceleration (m/s^2) in
+                                   // the nodes' second differences (0 = none)
+  bool nearest_only = false;       // baseline: pair nearest frames, no continuous BA
+  bool compute_covariance = true;  // standard deviations of offsets, rates and centres
 };
 
 // A camera's clock relative to the reference: t_ref = (1 + rate) t + offset.
@@ -66,13 +66,13 @@ struct ClockMap {
 };
 
 struct UnsyncReport {
-  double period_s = 0;                    // the reference camera's frame period
-  std::vector<ClockMap> coarse;           // stage 3
-  std::vector<double> coarse_cost;        // its best algebraic error per camera
-  int num_nodes = 0;                      // wand states in the continuous BA
-  int num_observations = 0;               // marker observations in it (inliers)
+  double period_s = 0;              // the reference camera's frame period
+  std::vector<ClockMap> coarse;     // stage 3
+  std::vector<double> coarse_cost;  // its best algebraic error per camera
+  int num_nodes = 0;                // wand states in the continuous BA
+  int num_observations = 0;         // marker observations in it (inliers)
   int num_outliers = 0;
-  double sigma_px = 0;                    // per coordinate
+  double sigma_px = 0;  // per coordinate
 };
 
 // Stage 3 on labelled full-wand views of an unsynchronized dataset.

@@ -30,7 +30,8 @@ void test_blobs_csv_time(void**) {
   std::string err;
   bool has_time = true;
   // Four columns: triggered cameras, t = 0.
-  assert_true(vsn::ParseBlobsCsv("frame,camera,u,v\n0,0,1,2\n", "b.csv", cams, &b, &err, &has_time));
+  assert_true(
+      vsn::ParseBlobsCsv("frame,camera,u,v\n0,0,1,2\n", "b.csv", cams, &b, &err, &has_time));
   assert_false(has_time);
   // Five: t per row, one per camera-frame, increasing.
   const std::string good =
@@ -48,7 +49,8 @@ void test_blobs_csv_time(void**) {
       {"frame,camera,u,v,t\n0,0,1,2,x\n", "b.csv:2: t must be a number"},
       {"frame,camera,u,v,t\n0,0,1,2,nan\n", "b.csv:2: t is not finite"},
       {"frame,camera,u,v,t\n0,0,1,2,1\n0,0,3,4,1.5\n", "b.csv:3: t differs from line 2"},
-      {"frame,camera,u,v,t\n1,0,1,2,1\n0,1,1,2,0\n0,0,3,4,1.5\n", "b.csv:2: t of camera 0's frame 1"},
+      {"frame,camera,u,v,t\n1,0,1,2,1\n0,1,1,2,0\n0,0,3,4,1.5\n",
+       "b.csv:2: t of camera 0's frame 1"},
   };
   for (const Bad& x : bad) {
     assert_false(vsn::ParseBlobsCsv(x.text, "b.csv", cams, &b, &err));
@@ -82,9 +84,10 @@ vsn::ClockMap TrueRelative(const vsn::sim::Truth& t, int ref, int c) {
 void test_sim_free_running(void**) {
   vsn::sim::Scene scene;
   vsn::sim::SimResult sim;
-  assert_true(calibtest::Sim("ring:cameras=3,frames=300,unsync=1,rate_ppm=50,clock_offset=2,"
-                             "noise=0",
-                             &scene, &sim));
+  assert_true(
+      calibtest::Sim("ring:cameras=3,frames=300,unsync=1,rate_ppm=50,clock_offset=2,"
+                     "noise=0",
+                     &scene, &sim));
   assert_true(sim.dataset.has_time);
   assert_int_equal(sim.truth.clocks.size(), 3);
   const double P = 1.0 / scene.fps;
@@ -138,9 +141,10 @@ double MaxSpeed(const vsn::sim::Scene& scene) {
 void test_unsynchronized_calibration(void**) {
   vsn::sim::Scene scene;
   vsn::sim::SimResult sim;
-  assert_true(calibtest::Sim("ring:cameras=4,frames=600,unsync=1,rate_ppm=50,clock_offset=2,"
-                             "speed=1.6,noise=0.5,seed=3",
-                             &scene, &sim));
+  assert_true(
+      calibtest::Sim("ring:cameras=4,frames=600,unsync=1,rate_ppm=50,clock_offset=2,"
+                     "speed=1.6,noise=0.5,seed=3",
+                     &scene, &sim));
   const double P = 1.0 / scene.fps;
   std::printf("wand up to %.2f m/s\n", MaxSpeed(scene));
   vsn::CalibrateOptions opt;
@@ -155,11 +159,12 @@ void test_unsynchronized_calibration(void**) {
   for (int c = 0; c < r.num_cameras; ++c) {
     const vsn::ClockMap truth = TrueRelative(sim.truth, r.reference_camera, c);
     const auto& cc = r.cameras[c];
-    std::printf("cam%d: offset %+.6f s (true %+.6f, coarse %+.6f; error %.4f periods, std %.2g s), "
-                "rate %+.1f ppm (true %+.1f, std %.1f)\n",
-                c, cc.time_offset_s, truth.offset_s, rep.coarse[c].offset_s,
-                std::abs(cc.time_offset_s - truth.offset_s) / P, cc.time_offset_std_s,
-                cc.time_rate * 1e6, truth.rate * 1e6, cc.time_rate_std * 1e6);
+    std::printf(
+        "cam%d: offset %+.6f s (true %+.6f, coarse %+.6f; error %.4f periods, std %.2g s), "
+        "rate %+.1f ppm (true %+.1f, std %.1f)\n",
+        c, cc.time_offset_s, truth.offset_s, rep.coarse[c].offset_s,
+        std::abs(cc.time_offset_s - truth.offset_s) / P, cc.time_offset_std_s, cc.time_rate * 1e6,
+        truth.rate * 1e6, cc.time_rate_std * 1e6);
     assert_true(cc.has_time);
     // Seconds found from the data, refined to a fraction of a period. (The
     // issue's target is 0.05 period; measured 0.07-0.12 here: not met yet.)
@@ -168,24 +173,25 @@ void test_unsynchronized_calibration(void**) {
   }
   const double e = RmsOf(calibtest::CentreErrorsInRef(r, sim));
   const double en = RmsOf(calibtest::CentreErrorsInRef(nearest, sim));
-  std::printf("centre error RMS: continuous-time %.3f mm, nearest-frame pairing %.3f mm; "
-              "reprojection RMS %.4f px vs %.4f px\n",
-              e * 1e3, en * 1e3, r.reprojection_rms, nearest.reprojection_rms);
+  std::printf(
+      "centre error RMS: continuous-time %.3f mm, nearest-frame pairing %.3f mm; "
+      "reprojection RMS %.4f px vs %.4f px\n",
+      e * 1e3, en * 1e3, r.reprojection_rms, nearest.reprojection_rms);
   assert_true(e < en);
 }
 
 void test_unsynchronized_on_triggered(void**) {
   vsn::sim::Scene scene;
   vsn::sim::SimResult sim;
-  assert_true(calibtest::Sim("ring:cameras=4,frames=600,timestamps=1,noise=0.5,seed=5", &scene,
-                             &sim));
+  assert_true(
+      calibtest::Sim("ring:cameras=4,frames=600,timestamps=1,noise=0.5,seed=5", &scene, &sim));
   const double P = 1.0 / scene.fps;
   vsn::CalibrateOptions opt;
   vsn::CalibrationResult sync, unsync;
   std::string err;
   assert_true(vsn::Calibrate(sim.dataset, opt, &sync, &err));
-  assert_true(vsn::CalibrateUnsynchronized(sim.dataset, opt, vsn::UnsyncOptions(), &unsync,
-                                           nullptr, &err));
+  assert_true(
+      vsn::CalibrateUnsynchronized(sim.dataset, opt, vsn::UnsyncOptions(), &unsync, nullptr, &err));
   assert_true(unsync.all_calibrated);
   for (int c = 0; c < unsync.num_cameras; ++c) {
     std::printf("cam%d: offset %+.3e s (%.4f periods), rate %+.1f ppm\n", c,

@@ -259,8 +259,8 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
                      false) ||
           !rd.Numbers(imp["phase_s"], "imperfections.phase_s", static_cast<int>(s.cameras.size()),
                       &p.phase_s, false) ||
-          !rd.Numbers(imp["rate_ppm"], "imperfections.rate_ppm",
-                      static_cast<int>(s.cameras.size()), &p.rate_ppm, false))
+          !rd.Numbers(imp["rate_ppm"], "imperfections.rate_ppm", static_cast<int>(s.cameras.size()),
+                      &p.rate_ppm, false))
         return false;
     }
     std::string why;
