@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # vsncal track --bodies live: the edges' messages of 3 simulated bodies
 # (vsnsim --bodies, whose true layouts are the body files) replayed in real
-# time by lcm-logplayer (at 0.3x, 30 Hz, which the ASan build keeps up with
-# on a shared machine; the release build needs ~1.5 ms per frame) over UDP
+# time by lcm-logplayer (at 0.15x, 15 Hz, with a 1 s reorder window: the ASan build keeps up
+# beside other tests; at 30 Hz it lost a third of the poses) over UDP
 # multicast inside a network namespace this test creates; vsncal track publishes vsn.rigid_body_t on VSN_BODIES,
 # recorded by lcm-logger, read back by tools/examples/print_bodies.py (the
 # venv's lcm package); stopped by SIGINT.
@@ -48,16 +48,16 @@ ip netns exec "$ns" lcm-logger -q --lcm-url="$URL" --channel=VSN_BODIES "$tmp/bo
 log_pid=$!
 ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" \
   --bodies "$tmp/ds/body0.yaml,$tmp/ds/body1.yaml,$tmp/ds/body2.yaml" \
-  --bodies-csv "$tmp/poses.csv" >"$tmp/trk.out" 2>"$tmp/trk.err" &
+  --bodies-csv "$tmp/poses.csv" --window-ms 1000 >"$tmp/trk.out" 2>"$tmp/trk.err" &
 trk_pid=$!
 for _ in $(seq 200); do [ -n "$(ls -A "$tmp" | grep partial)" ] && break; sleep 0.05; done
 sleep 2  # both subscribed (ASan start-up on a loaded machine)
-if ip netns exec "$ns" lcm-logplayer -s 0.3 -l "$URL" "$tmp/run.lcmlog" >"$tmp/play.out" 2>&1; then
-  ok "lcm-logplayer replays 150 triggers of 8 cameras live at 30 Hz"
+if ip netns exec "$ns" lcm-logplayer -s 0.15 -l "$URL" "$tmp/run.lcmlog" >"$tmp/play.out" 2>&1; then
+  ok "lcm-logplayer replays 150 triggers of 8 cameras live at 15 Hz"
 else
   notok "lcm-logplayer: $(cat "$tmp/play.out")"
 fi
-sleep 1.5  # the reorder window and the last datagrams
+sleep 2.5  # the reorder window (1 s: ASan beside other tests) and the last datagrams
 kill -INT "$trk_pid"
 wait "$trk_pid"
 rc=$?
