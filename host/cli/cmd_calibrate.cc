@@ -260,8 +260,7 @@ int RunCalibrate(int argc, char** argv) {
                    from_path.c_str(), from->num_cameras, ds.cameras.size());
       return 1;
     }
-    if (!camera_list.empty() &&
-        !ParseCameraList(camera_list, ds.cameras, &opt.recalibrate, &err))
+    if (!camera_list.empty() && !ParseCameraList(camera_list, ds.cameras, &opt.recalibrate, &err))
       return args.Usage("--cameras: " + err);
     opt.from = std::move(from);
     opt.from_name = from_path;

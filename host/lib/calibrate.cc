@@ -996,8 +996,8 @@ bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
     for (int c : opt.recalibrate) {
       if (c < 0 || c >= m) {
         if (error)
-          *error = "camera " + std::to_string(c) + " to re-solve is not in 0.." +
-                   std::to_string(m - 1);
+          *error =
+              "camera " + std::to_string(c) + " to re-solve is not in 0.." + std::to_string(m - 1);
         return false;
       }
       solve[c] = 1;

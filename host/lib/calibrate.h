@@ -38,7 +38,7 @@ namespace vsn {
 struct CalibrationResult;
 
 struct CalibrateOptions {
-  int reference_camera = 0;         // its frame is the BA gauge (and the world without a triangle)
+  int reference_camera = 0;  // its frame is the BA gauge (and the world without a triangle)
   // Partial recalibration and refinement (`vsncal calibrate --from FILE
   // [--cameras LIST]`): the poses of `from` start the bundle adjustment
   // instead of the pairwise stage and the vision graph, and its world frame
@@ -48,8 +48,8 @@ struct CalibrateOptions {
   // pose; empty: every camera refined from its pose, the reference camera
   // of `from` the gauge. Null: a full calibration.
   std::shared_ptr<const CalibrationResult> from;
-  std::string from_name;          // the file `from` was read from (for the output)
-  std::vector<int> recalibrate;   // camera indices
+  std::string from_name;         // the file `from` was read from (for the output)
+  std::vector<int> recalibrate;  // camera indices
 
   unsigned refine_intrinsics = 0;   // IntrinsicsMask (bundle.h) freed in the final pass, with
                                     // a prior at the given values (0: intrinsics held)

@@ -37,8 +37,7 @@ bool ResectCamera(const Camera& camera, const std::vector<Eigen::Vector3d>& X,
         img_in.push_back(img[in.at<int>(r)]);
       }
       try {
-        cv::solvePnPRefineLM(obj_in, img_in, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec,
-                             tvec);
+        cv::solvePnPRefineLM(obj_in, img_in, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec);
       } catch (const cv::Exception&) {
         // RANSAC's pose stands
       }
