@@ -10,27 +10,113 @@
 #include "host/lib/crb.h"
 #include "host/lib/dataset.h"
 #include "host/lib/io_util.h"
+#include "host/lib/unsync.h"
 
 namespace vsn {
 namespace {
 
 void Usage(FILE* out) {
-  std::fprintf(out,
-               "usage: vsncal crb DATASET_DIR --sigma PX [--ref N] [--frames full|any]\n"
-               "                  [--free-intrinsics focal|focal,center|all] [--no-points]\n\n"
-               "The Cramer-Rao bound of every camera centre (reference camera fixed, scale\n"
-               "from the wand) for pixel noise PX per coordinate, from DATASET_DIR/truth:\n"
-               "the Jacobian of the global bundle adjustment at the true poses, wand\n"
-               "positions and (with points.csv and truth/points.csv) unpaired points, the\n"
-               "wand frames and points marginalised.\n"
-               "  --frames full   frames where >= 2 cameras see the whole wand (default)\n"
-               "  --frames any    frames whose labelled observations come from >= 2 cameras\n"
-               "                  and give more than 5 scalars (--all-frames: the same)\n"
-               "  --free-intrinsics focal|focal,center|all\n"
-               "                  every camera's fx, fy / and cx, cy / every parameter free\n"
-               "                  too, at the true intrinsics (truth/cameras/ when present),\n"
-               "                  no prior; prints their bounds\n"
-               "  --no-points     leave points.csv out\n");
+  std::fprintf(
+      out,
+      "usage: vsncal crb DATASET_DIR --sigma PX [--ref N] [--frames full|any]\n"
+      "                  [--free-intrinsics focal|focal,center|all] [--no-points]\n"
+      "       vsncal crb DATASET_DIR --sigma PX --unsynchronized [--ref N] [--time-rates]\n\n"
+      "The Cramer-Rao bound of every camera centre (reference camera fixed, scale\n"
+      "from the wand) for pixel noise PX per coordinate, from DATASET_DIR/truth:\n"
+      "the Jacobian of the global bundle adjustment at the true poses, wand\n"
+      "positions and (with points.csv and truth/points.csv) unpaired points, the\n"
+      "wand frames and points marginalised.\n"
+      "  --frames full   frames where >= 2 cameras see the whole wand (default)\n"
+      "  --frames any    frames whose labelled observations come from >= 2 cameras\n"
+      "                  and give more than 5 scalars (--all-frames: the same)\n"
+      "  --free-intrinsics focal|focal,center|all\n"
+      "                  every camera's fx, fy / and cx, cy / every parameter free\n"
+      "                  too, at the true intrinsics (truth/cameras/ when present),\n"
+      "                  no prior; prints their bounds\n"
+      "  --no-points     leave points.csv out\n"
+      "  --unsynchronized\n"
+      "                  free-running cameras (blobs.csv with t): the bound of the\n"
+      "                  continuous-time bundle adjustment of `calibrate --unsynchronized`,\n"
+      "                  time offsets (--time-rates: and rates) among its parameters, at\n"
+      "                  the truth (reached by solving the labelled blobs at their true\n"
+      "                  positions, truth/blobs_labelled.csv's u_true, v_true; refused when\n"
+      "                  that solution's centres are off the truth); prints the offsets'\n"
+      "                  bounds too\n");
+}
+
+// `--unsynchronized`: the continuous-time problem's bound (unsync.h UnsyncCrb).
+int UnsynchronizedCrb(const std::string& dir, double sigma, int ref, bool time_rates) {
+  Dataset ds, twin;
+  TruthFolder truth;
+  std::string err;
+  if (!ReadDataset(dir, &ds, &err) || !ReadTruthFolder(dir + "/truth", true, &truth, &err)) {
+    std::fprintf(stderr, "vsncal crb: %s\n", err.c_str());
+    return 1;
+  }
+  if (!ds.has_time) {
+    std::fprintf(stderr,
+                 "vsncal crb: --unsynchronized: %s/blobs.csv has no t column (header "
+                 "frame,camera,u,v,t)\n",
+                 dir.c_str());
+    return 1;
+  }
+  if (truth.labelled_true.empty()) {
+    std::fprintf(
+        stderr, "vsncal crb: --unsynchronized: %s/truth/blobs_labelled.csv has no u_true, v_true\n",
+        dir.c_str());
+    return 1;
+  }
+  if (ref < 0 || ref >= static_cast<int>(ds.cameras.size())) {
+    std::fprintf(stderr, "vsncal crb: --ref %d: the dataset has %zu cameras\n", ref,
+                 ds.cameras.size());
+    return 1;
+  }
+  if (!truth.cameras.empty()) ds.cameras = truth.cameras;
+  if (!NoiseFreeTwin(ds, truth.labelled_true, &twin, &err)) {
+    std::fprintf(stderr, "vsncal crb: %s\n", err.c_str());
+    return 1;
+  }
+  CalibrateOptions opt;
+  opt.reference_camera = ref;
+  UnsyncOptions uo;
+  uo.estimate_rates = time_rates;
+  UnsyncReport rep;
+  double gap = 0;
+  if (!UnsyncCrb(twin, truth.cam_from_world, opt, uo, sigma, &rep, &gap, &err)) {
+    std::fprintf(stderr, "vsncal crb: --unsynchronized: %s\n", err.c_str());
+    return 1;
+  }
+  double sum = 0, smallest = 1e300;
+  std::vector<double> rms(ds.cameras.size(), 0);
+  for (size_t c = 0; c < rms.size(); ++c) {
+    rms[c] = std::sqrt(std::max(0.0, rep.centre_cov_ref[c].trace()));
+    sum += rms[c] * rms[c];
+    if (static_cast<int>(c) != ref) smallest = std::min(smallest, rms[c]);
+  }
+  // The linearisation point must be the truth: a centre off by more than a
+  // tenth of the smallest bound would make the bound another problem's.
+  if (gap > 0.1 * smallest) {
+    std::fprintf(stderr,
+                 "vsncal crb: --unsynchronized: the noise-free solution is %.4f mm from the "
+                 "truth (bound %.4f mm): no bound\n",
+                 gap * 1e3, smallest * 1e3);
+    return 1;
+  }
+  std::printf(
+      "Cramer-Rao bound, unsynchronized, sigma %.3f px, reference camera %d: period %.6f s, "
+      "%d spline control points, %d observations%s; noise-free solution %.2g mm from the truth\n",
+      sigma, ref, rep.period_s, rep.num_nodes, rep.num_observations,
+      time_rates ? ", rates free" : "", gap * 1e3);
+  std::printf("%-6s %10s %10s %10s %12s %14s %10s\n", "camera", "std x mm", "std y mm", "std z mm",
+              "3-D rms mm", "offset std s", "periods");
+  for (size_t c = 0; c < rms.size(); ++c) {
+    const Eigen::Vector3d s = rep.centre_cov_ref[c].diagonal().cwiseMax(0).cwiseSqrt() * 1e3;
+    std::printf("cam%-3zu %10.4f %10.4f %10.4f %12.4f %14.3e %10.4f\n", c, s.x(), s.y(), s.z(),
+                rms[c] * 1e3, rep.offset_std_s[c], rep.offset_std_s[c] / rep.period_s);
+  }
+  std::printf("RMS over non-reference cameras: %.4f mm (in the reference camera's frame)\n",
+              std::sqrt(sum / std::max<size_t>(1, rms.size() - 1)) * 1e3);
+  return 0;
 }
 
 int RunCrb(int argc, char** argv) {
@@ -40,6 +126,7 @@ int RunCrb(int argc, char** argv) {
   CrbFrames frames = CrbFrames::kFull;
   FreeIntrinsics free;
   bool use_points = true;
+  bool unsynchronized = false, time_rates = false;
   ArgParser args("vsncal crb", argc, argv);
   while (args.Next()) {
     std::string v;
@@ -67,6 +154,10 @@ int RunCrb(int argc, char** argv) {
         return args.Usage("--free-intrinsics " + v + ": expected focal, focal,center or all");
     } else if (args.Is("--no-points")) {
       use_points = false;
+    } else if (args.Is("--unsynchronized")) {
+      unsynchronized = true;
+    } else if (args.Is("--time-rates")) {
+      time_rates = true;
     } else if (args.Positional() && dir.empty()) {
       dir = args.arg();
     } else {
@@ -76,6 +167,10 @@ int RunCrb(int argc, char** argv) {
   if (args.failed()) return kExitUsage;
   if (dir.empty()) return args.Usage("a dataset folder is required");
   if (!(sigma > 0)) return args.Usage("--sigma PX is required");
+  if (time_rates && !unsynchronized) return args.Usage("--time-rates needs --unsynchronized");
+  if (unsynchronized && (free.Any() || frames != CrbFrames::kFull || !use_points))
+    return args.Usage("--unsynchronized takes none of --frames, --free-intrinsics, --no-points");
+  if (unsynchronized) return UnsynchronizedCrb(dir, sigma, ref, time_rates);
   Dataset ds;
   TruthFolder truth;
   std::string err;

@@ -128,6 +128,9 @@ bool ReadTruthFolder(const std::string& dir, bool with_wand, TruthFolder* truth,
           if (v[2] < 0 || v[2] > 2) return;
           t.labelled.push_back({static_cast<int64_t>(v[0]), static_cast<int>(v[1]),
                                 static_cast<int>(v[2]), Eigen::Vector2d(v[3], v[4])});
+          if (v.size() >= 7)
+            t.labelled_true.push_back({static_cast<int64_t>(v[0]), static_cast<int>(v[1]),
+                                       static_cast<int>(v[2]), Eigen::Vector2d(v[5], v[6])});
         }))
       return false;
   }

@@ -34,8 +34,10 @@ struct TruthFolder {
   std::vector<int64_t> wand_frames;
   std::vector<std::vector<Eigen::Vector3d>> wand_markers;  // per frame, world metres
   std::vector<MarkerObservation> labelled;  // wand blobs with a marker label (>= 0) only
-  std::vector<int64_t> point_ids;           // points.csv (point,x,y,z; empty when absent)
-  std::vector<Eigen::Vector3d> points;      // world metres, one per id
+  std::vector<MarkerObservation>
+      labelled_true;                    // the same at u_true, v_true (when the file has them)
+  std::vector<int64_t> point_ids;       // points.csv (point,x,y,z; empty when absent)
+  std::vector<Eigen::Vector3d> points;  // world metres, one per id
 };
 // Reads cameras.yaml (always), cameras/ and points.csv (when present),
 // wand.csv and blobs_labelled.csv (when `with_wand`). Errors name the file

@@ -343,79 +343,75 @@ Dataset PairToReference(const Dataset& ds, const WandObservations& views, int re
 
 namespace {
 
-// Uniform Catmull-Rom weights of the nodes k-1, k, k+1, k+2 at u in [0, 1).
+// Uniform cubic B-spline weights of the control points j-1, j, j+1, j+2 at
+// u in [0, 1) of segment j.
 template <typename T>
-void CatmullRom(const T& u, T w[4]) {
-  const T u2 = u * u, u3 = u2 * u;
-  w[0] = T(0.5) * (-u + T(2) * u2 - u3);
-  w[1] = T(0.5) * (T(2) - T(5) * u2 + T(3) * u3);
-  w[2] = T(0.5) * (u + T(4) * u2 - T(3) * u3);
-  w[3] = T(0.5) * (-u2 + u3);
+void BSplineWeights(const T& u, T w[4]) {
+  const T u2 = u * u, u3 = u2 * u, v = T(1) - u;
+  w[0] = v * v * v / T(6);
+  w[1] = (T(3) * u3 - T(6) * u2 + T(4)) / T(6);
+  w[2] = (T(-3) * u3 + T(3) * u2 + T(3) * u + T(1)) / T(6);
+  w[3] = u3 / T(6);
 }
 
-template <typename Model, typename T>
-bool ProjectResidual(const double* intrinsics, const T* p_cam, const Eigen::Vector2d& uv,
-                     T* residuals) {
-  T in[Model::kNumParams];
-  for (int i = 0; i < Model::kNumParams; ++i) in[i] = T(intrinsics[i]);
-  T px[2];
-  if (!Model::ImgFromCam(in, p_cam, px)) return false;
-  residuals[0] = px[0] - T(uv.x());
-  residuals[1] = px[1] - T(uv.y());
-  return true;
+// Marker `s` (distance from A, m) of the wand on the spline: the blended
+// point plus s times the blended direction, normalised (the wand keeps its
+// length between control points).
+template <typename T>
+void SplineMarker(const T* const c[4], const T w[4], double s, T marker[3]) {
+  T d[3];
+  for (int i = 0; i < 3; ++i) {
+    marker[i] = T(0);
+    d[i] = T(0);
+    for (int k = 0; k < 4; ++k) {
+      marker[i] += w[k] * c[k][i];
+      d[i] += w[k] * c[k][3 + i];
+    }
+  }
+  const T norm = ceres::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  for (int i = 0; i < 3; ++i) marker[i] += T(s) * d[i] / norm;
 }
 
-// Observation of marker `offset` by a non-reference camera at its frame time
-// t_c: corrected time t_c + o' + r (t_c - t_bar) (clock block [o', r]), in
-// segment k of the reference grid: u = (t_c - a - k P + o' + r (t_c - t_bar)) / P.
+// Observation of marker `offset` by a camera at its frame time t_c:
+// corrected time t_c + o' + r (t_c - t_bar) (clock block [o', r]; the
+// reference camera's clock and pose are held at zero and the identity), in
+// segment j of the knot grid: u = (t_c - tau_j + o' + r (t_c - t_bar)) / h.
 template <typename Model>
 struct SplineMarkerReprojection {
   std::array<double, Model::kNumParams> intrinsics;
   Eigen::Vector2d uv;
-  double offset = 0;  // marker distance from A (m)
-  double dt_seg = 0;  // t_c - a - k P (s)
-  double dt_bar = 0;  // t_c - t_bar (s)
-  double period = 0;  // P (s)
+  double offset = 0;   // marker distance from A (m)
+  double dt_seg = 0;   // t_c - tau_j (s)
+  double dt_bar = 0;   // t_c - t_bar (s)
+  double spacing = 0;  // h (s)
 
   template <typename T>
-  bool operator()(const T* q, const T* t, const T* clock, const T* n0, const T* n1, const T* n2,
-                  const T* n3, T* residuals) const {
-    const T u = (T(dt_seg) + clock[0] + clock[1] * T(dt_bar)) / T(period);
+  bool operator()(const T* q, const T* t, const T* clock, const T* c0, const T* c1, const T* c2,
+                  const T* c3, T* residuals) const {
+    const T u = (T(dt_seg) + clock[0] + clock[1] * T(dt_bar)) / T(spacing);
     T w[4];
-    CatmullRom(u, w);
-    const T* nodes[4] = {n0, n1, n2, n3};
+    BSplineWeights(u, w);
+    const T* c[4] = {c0, c1, c2, c3};
     T marker[3];
-    for (int i = 0; i < 3; ++i) {
-      marker[i] = T(0);
-      for (int k = 0; k < 4; ++k) marker[i] += w[k] * (nodes[k][i] + T(offset) * nodes[k][3 + i]);
-    }
+    SplineMarker(c, w, offset, marker);
     T p_cam[3];
     ceres::UnitQuaternionRotatePoint(q, marker, p_cam);
     for (int i = 0; i < 3; ++i) p_cam[i] += t[i];
-    return ProjectResidual<Model>(intrinsics.data(), p_cam, uv, residuals);
-  }
-};
-
-// The reference camera's observation: on its own grid, node k itself.
-template <typename Model>
-struct NodeMarkerReprojection {
-  std::array<double, Model::kNumParams> intrinsics;
-  Eigen::Vector2d uv;
-  double offset = 0;
-
-  template <typename T>
-  bool operator()(const T* node, T* residuals) const {
-    T p[3];
-    for (int i = 0; i < 3; ++i) p[i] = node[i] + T(offset) * node[3 + i];
-    return ProjectResidual<Model>(intrinsics.data(), p, uv, residuals);
+    T in[Model::kNumParams];
+    for (int i = 0; i < Model::kNumParams; ++i) in[i] = T(intrinsics[i]);
+    T px[2];
+    if (!Model::ImgFromCam(in, p_cam, px)) return false;
+    residuals[0] = px[0] - T(uv.x());
+    residuals[1] = px[1] - T(uv.y());
+    return true;
   }
 };
 
 // Motion prior: the second difference of a wand marker (point + s dir) over
-// three consecutive nodes, divided by its std (m) and times the pixel sigma:
-// without it the nodes' alternating (Nyquist) pattern, which a uniform
-// Catmull-Rom spline does not show half-way between nodes, fits the noise
-// and biases the offsets towards half a frame.
+// three consecutive control points (the spline's acceleration times h^2),
+// divided by its std (m) and times the pixel sigma. It only holds the
+// spline where few cameras see the wand; the trajectory is fixed by the
+// observations, several per control point.
 struct SecondDifferencePrior {
   double s = 0;       // marker distance from A (m)
   double weight = 0;  // sigma_px / std (px per m)
@@ -438,8 +434,8 @@ struct Obs {
   int marker = 0;
   Eigen::Vector2d uv;
   bool inlier = true;
-  int64_t segment = 0;  // reference grid segment k (nodes k-1..k+2), or the node (reference)
-  bool placed = false;  // its nodes exist
+  int64_t segment = 0;  // knot grid segment j (control points j-1..j+2)
+  bool placed = false;  // its control points exist
 };
 
 }  // namespace
@@ -462,6 +458,10 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   }
   if (ref < 0 || ref >= m) {
     if (error) *error = "reference camera out of range";
+    return false;
+  }
+  if (!(unsync.knot_frames >= 1)) {
+    if (error) *error = "the spline's knot spacing must be at least one frame";
     return false;
   }
   UnsyncReport rep;
@@ -496,31 +496,28 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   }
   const BundleState& st = init.state;
 
-  // Nodes: the wand frames of the initial calibration (reference frame k).
-  std::map<int64_t, int> node_of;
-  std::vector<std::array<double, 6>> nodes;
-  for (const WandFrame& f : st.frames) {
-    if (f.is_point || !f.active) continue;
-    node_of[f.frame] = static_cast<int>(nodes.size());
-    nodes.push_back({f.point.x(), f.point.y(), f.point.z(), f.dir.x(), f.dir.y(), f.dir.z()});
-  }
   // Cameras, clocks [o', r] about each camera's mean time.
   std::vector<PoseBlock> poses(m);
-  std::vector<std::array<double, 2>> clock(m);
+  std::vector<std::array<double, 2>> clock(m, std::array<double, 2>{0, 0});
   std::vector<double> t_bar(m, 0);
   std::vector<char> active(m, 0);
   for (int c = 0; c < m; ++c) {
     active[c] = init.cameras[c].calibrated && rep.coarse[c].ok && st.camera_active[c];
     if (!active[c]) continue;
-    poses[c] = PoseBlock(st.cam_from_ref[c]);
+    poses[c] = c == ref ? PoseBlock() : PoseBlock(st.cam_from_ref[c]);
+    if (c == ref) continue;
     const CameraTimes& C = cams[c];
     t_bar[c] = 0.5 * (C.t_min + C.t_max);
     clock[c] = {rep.coarse[c].offset_s + rep.coarse[c].rate * t_bar[c], rep.coarse[c].rate};
   }
+  auto corrected = [&](int c, double t) { return t + clock[c][0] + clock[c][1] * (t - t_bar[c]); };
   std::vector<Obs> obs;
+  double tau_min = 1e300, tau_max = -1e300;
   for (int c = 0; c < m; ++c) {
     if (!active[c]) continue;
-    for (const View& v : cams[c].views)
+    for (const View& v : cams[c].views) {
+      tau_min = std::min(tau_min, corrected(c, v.t));
+      tau_max = std::max(tau_max, corrected(c, v.t));
       for (int k = 0; k < 3; ++k) {
         Obs o;
         o.camera = c;
@@ -530,23 +527,57 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
         o.uv = v.uv[k];
         obs.push_back(o);
       }
+    }
+  }
+  if (obs.empty()) {
+    if (error) *error = "no whole-wand views in the calibrated cameras";
+    return false;
+  }
+
+  // The wand's path: a uniform cubic B-spline over knots h = knot_frames
+  // reference periods apart, not tied to any camera's frames (control
+  // points per frame let their alternating pattern fit the noise where the
+  // spline does not show it, and pull every offset towards half a frame),
+  // margins of two knots for the offsets to move. Control point j at
+  // tau0 + j h starts at the initial calibration's wand state there.
+  const double h = unsync.knot_frames * P;
+  const double tau0 = tau_min - 3 * h;
+  const int num_knots = static_cast<int>(std::ceil((tau_max - tau0) / h)) + 4;
+  std::map<int64_t, const WandFrame*> state_at;  // reference frame -> wand state
+  for (const WandFrame& f : st.frames)
+    if (!f.is_point && f.active) state_at[f.frame] = &f;
+  if (state_at.empty()) {
+    if (error) *error = "the initial calibration has no wand frames";
+    return false;
+  }
+  std::vector<std::array<double, 6>> ctrl(num_knots);
+  for (int j = 0; j < num_knots; ++j) {
+    const double kf = (tau0 + j * h - a) / P;  // reference frame number (fractional)
+    auto hi = state_at.lower_bound(static_cast<int64_t>(std::ceil(kf)));
+    const WandFrame* f0 = nullptr;
+    const WandFrame* f1 = nullptr;
+    if (hi == state_at.end()) {
+      f0 = f1 = std::prev(hi)->second;
+    } else if (hi == state_at.begin()) {
+      f0 = f1 = hi->second;
+    } else {
+      f1 = hi->second;
+      f0 = std::prev(hi)->second;
+    }
+    const double span = static_cast<double>(f1->frame - f0->frame);
+    const double w =
+        span > 0 ? std::clamp((kf - static_cast<double>(f0->frame)) / span, 0.0, 1.0) : 0.0;
+    const Eigen::Vector3d p = (1 - w) * f0->point + w * f1->point;
+    const Eigen::Vector3d d = ((1 - w) * f0->dir + w * f1->dir).normalized();
+    ctrl[j] = {p.x(), p.y(), p.z(), d.x(), d.y(), d.z()};
   }
   const std::vector<double> offsets = ds.wand.Offsets();
   // Segments from the current clocks; true when any changed.
   auto assign = [&]() {
     bool changed = false;
     for (Obs& o : obs) {
-      int64_t seg = 0;
-      bool placed = false;
-      if (o.camera == ref) {
-        seg = o.frame;
-        placed = node_of.count(seg) > 0;
-      } else {
-        const double tau = o.t + clock[o.camera][0] + clock[o.camera][1] * (o.t - t_bar[o.camera]);
-        seg = static_cast<int64_t>(std::floor((tau - a) / P));
-        placed = node_of.count(seg - 1) && node_of.count(seg) && node_of.count(seg + 1) &&
-                 node_of.count(seg + 2);
-      }
+      const int64_t seg = static_cast<int64_t>(std::floor((corrected(o.camera, o.t) - tau0) / h));
+      const bool placed = seg >= 1 && seg + 2 < num_knots;
       changed = changed || seg != o.segment || placed != o.placed;
       o.segment = seg;
       o.placed = placed;
@@ -554,110 +585,91 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
     return changed;
   };
   auto residual = [&](const Obs& o, Eigen::Vector2d* r) {
-    const Camera& cam = ds.cameras[o.camera];
-    Eigen::Vector3d p;
-    if (o.camera == ref) {
-      const auto& n = nodes[node_of.at(o.segment)];
-      p = Eigen::Vector3d(n[0], n[1], n[2]) + offsets[o.marker] * Eigen::Vector3d(n[3], n[4], n[5]);
-    } else {
-      const double tau = o.t + clock[o.camera][0] + clock[o.camera][1] * (o.t - t_bar[o.camera]);
-      const double u = (tau - a) / P - static_cast<double>(o.segment);
-      double w[4];
-      CatmullRom(u, w);
-      Eigen::Vector3d x = Eigen::Vector3d::Zero();
-      for (int k = 0; k < 4; ++k) {
-        const auto& n = nodes[node_of.at(o.segment - 1 + k)];
-        x += w[k] * (Eigen::Vector3d(n[0], n[1], n[2]) +
-                     offsets[o.marker] * Eigen::Vector3d(n[3], n[4], n[5]));
-      }
-      p = poses[o.camera].ToRigid() * x;
-    }
+    const double u = (corrected(o.camera, o.t) - tau0) / h - static_cast<double>(o.segment);
+    double w[4];
+    BSplineWeights(u, w);
+    const double* c[4];
+    for (int k = 0; k < 4; ++k) c[k] = ctrl[o.segment - 1 + k].data();
+    double x[3];
+    SplineMarker(c, w, offsets[o.marker], x);
+    const Eigen::Vector3d p = poses[o.camera].ToRigid() * Eigen::Vector3d(x[0], x[1], x[2]);
     Eigen::Vector2d uv;
-    if (!cam.ImgFromCam(p, &uv)) return false;
+    if (!ds.cameras[o.camera].ImgFromCam(p, &uv)) return false;
     *r = uv - o.uv;
     return true;
   };
   int num_residuals = 0, num_params = 0;
+  bool rates_free = unsync.estimate_rates;
   std::unique_ptr<ceres::Problem> problem;
   double prior_weight = 0;  // set below from the pixel sigma
-  auto build = [&](ceres::LossFunction* loss_proto_scale, double huber) {
+  auto build = [&](double huber) {
     ceres::Problem::Options po;
     problem = std::make_unique<ceres::Problem>(po);
-    std::vector<char> node_used(nodes.size(), 0), cam_used(m, 0);
+    std::vector<int> ctrl_obs(num_knots, 0);
+    std::vector<char> cam_used(m, 0);
     num_residuals = 0;
-    (void)loss_proto_scale;
     for (const Obs& o : obs) {
       Eigen::Vector2d r0;
       if (!o.inlier || !o.placed || !residual(o, &r0)) continue;
       const Camera& cam = ds.cameras[o.camera];
       ceres::LossFunction* loss = huber > 0 ? new ceres::HuberLoss(huber) : nullptr;
-      if (o.camera == ref) {
-        const int n = node_of.at(o.segment);
-        ceres::CostFunction* cost = VisitCameraModel(cam.model, [&](auto model) {
-          using Model = decltype(model);
-          auto* f = new NodeMarkerReprojection<Model>();
-          std::copy(cam.params.begin(), cam.params.end(), f->intrinsics.begin());
-          f->uv = o.uv;
-          f->offset = offsets[o.marker];
-          return static_cast<ceres::CostFunction*>(
-              new ceres::AutoDiffCostFunction<NodeMarkerReprojection<Model>, 2, 6>(f));
-        });
-        problem->AddResidualBlock(cost, loss, nodes[n].data());
-        node_used[n] = 1;
-      } else {
-        const double tau_seg = a + P * static_cast<double>(o.segment);
-        ceres::CostFunction* cost = VisitCameraModel(cam.model, [&](auto model) {
-          using Model = decltype(model);
-          auto* f = new SplineMarkerReprojection<Model>();
-          std::copy(cam.params.begin(), cam.params.end(), f->intrinsics.begin());
-          f->uv = o.uv;
-          f->offset = offsets[o.marker];
-          f->dt_seg = o.t - tau_seg;
-          f->dt_bar = o.t - t_bar[o.camera];
-          f->period = P;
-          return static_cast<ceres::CostFunction*>(
-              new ceres::AutoDiffCostFunction<SplineMarkerReprojection<Model>, 2, 4, 3, 2, 6, 6, 6,
-                                              6>(f));
-        });
-        int n[4];
-        for (int k = 0; k < 4; ++k) n[k] = node_of.at(o.segment - 1 + k);
-        problem->AddResidualBlock(cost, loss, poses[o.camera].q, poses[o.camera].t,
-                                  clock[o.camera].data(), nodes[n[0]].data(), nodes[n[1]].data(),
-                                  nodes[n[2]].data(), nodes[n[3]].data());
-        for (int k = 0; k < 4; ++k) node_used[n[k]] = 1;
-        cam_used[o.camera] = 1;
+      const double tau_seg = tau0 + h * static_cast<double>(o.segment);
+      // The corrected time is t_c + o' + r (t_c - t_bar): dt_seg carries t_c
+      // - tau_j, the clock block the rest (zero and held for the reference).
+      ceres::CostFunction* cost = VisitCameraModel(cam.model, [&](auto model) {
+        using Model = decltype(model);
+        auto* f = new SplineMarkerReprojection<Model>();
+        std::copy(cam.params.begin(), cam.params.end(), f->intrinsics.begin());
+        f->uv = o.uv;
+        f->offset = offsets[o.marker];
+        f->dt_seg = o.t - tau_seg;
+        f->dt_bar = o.t - t_bar[o.camera];
+        f->spacing = h;
+        return static_cast<ceres::CostFunction*>(
+            new ceres::AutoDiffCostFunction<SplineMarkerReprojection<Model>, 2, 4, 3, 2, 6, 6, 6,
+                                            6>(f));
+      });
+      double* c[4];
+      for (int k = 0; k < 4; ++k) {
+        c[k] = ctrl[o.segment - 1 + k].data();
+        ++ctrl_obs[o.segment - 1 + k];
       }
+      problem->AddResidualBlock(cost, loss, poses[o.camera].q, poses[o.camera].t,
+                                clock[o.camera].data(), c[0], c[1], c[2], c[3]);
+      cam_used[o.camera] = 1;
       num_residuals += 2;
     }
-    // The motion prior on every three consecutive nodes in the problem.
-    for (const auto& [k, i] : node_of) {
-      if (!node_used[i] || unsync.accel_std_mps2 <= 0) continue;
-      auto prev = node_of.find(k - 1), next = node_of.find(k + 1);
-      if (prev == node_of.end() || next == node_of.end() || !node_used[prev->second] ||
-          !node_used[next->second])
-        continue;
+    // The motion prior on every three consecutive control points in the problem.
+    for (int j = 1; j + 1 < num_knots && unsync.accel_std_mps2 > 0; ++j) {
+      if (!ctrl_obs[j - 1] || !ctrl_obs[j] || !ctrl_obs[j + 1]) continue;
       for (double sm : {0.0, offsets.back()}) {
         auto* f = new SecondDifferencePrior();
         f->s = sm;
         f->weight = prior_weight;
         problem->AddResidualBlock(
             new ceres::AutoDiffCostFunction<SecondDifferencePrior, 3, 6, 6, 6>(f), nullptr,
-            nodes[prev->second].data(), nodes[i].data(), nodes[next->second].data());
+            ctrl[j - 1].data(), ctrl[j].data(), ctrl[j + 1].data());
       }
     }
     num_params = 0;
-    for (size_t i = 0; i < nodes.size(); ++i) {
-      if (!node_used[i]) continue;
+    for (int j = 0; j < num_knots; ++j) {
+      if (!ctrl_obs[j]) continue;
       problem->SetManifold(
-          nodes[i].data(),
+          ctrl[j].data(),
           new ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::SphereManifold<3>>());
       num_params += 5;
     }
     for (int c = 0; c < m; ++c) {
       if (!cam_used[c]) continue;
+      if (c == ref) {
+        problem->SetParameterBlockConstant(poses[c].q);
+        problem->SetParameterBlockConstant(poses[c].t);
+        problem->SetParameterBlockConstant(clock[c].data());
+        continue;
+      }
       problem->SetManifold(poses[c].q, new ceres::QuaternionManifold());
       num_params += 6 + 2;
-      if (!unsync.estimate_rates) {
+      if (!rates_free) {
         problem->SetManifold(clock[c].data(), new ceres::SubsetManifold(2, {1}));
         num_params -= 1;
       }
@@ -694,7 +706,7 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   const double sigma0 = robust_sigma();
   prior_weight = sigma0 / (unsync.accel_std_mps2 * P * P);
   const double huber = std::max(options.robust_scale_px, 2.0 * sigma0);
-  build(nullptr, huber);
+  build(huber);
   if (!solve()) {
     if (error) *error = "continuous-time bundle adjustment failed: " + *error;
     return false;
@@ -712,7 +724,7 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
       o.inlier = in;
     }
     if (pass > 0 && !seg_changed && !out_changed) break;
-    build(nullptr, 0);
+    build(0);
     if (!solve()) {
       if (error) *error = "continuous-time bundle adjustment failed: " + *error;
       return false;
@@ -741,7 +753,10 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   }
   const double dof = std::max(1, num_residuals - num_params);
   const double sigma2 = ssr / dof;
-  rep.num_nodes = static_cast<int>(node_of.size());
+  const double cov_scale = unsync.covariance_sigma_px > 0
+                               ? unsync.covariance_sigma_px * unsync.covariance_sigma_px
+                               : sigma2;
+  rep.num_nodes = num_knots;
   rep.num_observations = n_used;
   rep.num_outliers = n_out;
   rep.sigma_px = std::sqrt(sigma2);
@@ -750,6 +765,10 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   std::vector<Eigen::Matrix2d> clock_cov(m, -Eigen::Matrix2d::Identity());
   std::vector<Eigen::Matrix3d> centre_cov(m, -Eigen::Matrix3d::Identity());
   if (unsync.compute_covariance) {
+    if (rates_free && unsync.covariance_rates_held) {
+      rates_free = false;  // the rates solved, then known: the problem without them
+      build(0);
+    }
     ceres::Covariance::Options co;
     co.algorithm_type = ceres::SPARSE_QR;
     co.num_threads = options.num_threads;
@@ -767,7 +786,7 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
         if (c == ref || !active[c] || !problem->HasParameterBlock(poses[c].q)) continue;
         Eigen::Matrix<double, 2, 2, Eigen::RowMajor> cc;
         cov.GetCovarianceBlock(clock[c].data(), clock[c].data(), cc.data());
-        clock_cov[c] = sigma2 * cc;
+        clock_cov[c] = cov_scale * cc;
         Eigen::Matrix<double, 3, 3, Eigen::RowMajor> qq, qt, tt;
         cov.GetCovarianceBlockInTangentSpace(poses[c].q, poses[c].q, qq.data());
         cov.GetCovarianceBlockInTangentSpace(poses[c].q, poses[c].t, qt.data());
@@ -781,7 +800,7 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
         tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
         Eigen::Matrix<double, 3, 6> J;
         J << -Rt * tx, -Rt;
-        centre_cov[c] = sigma2 * J * S * J.transpose();
+        centre_cov[c] = cov_scale * J * S * J.transpose();
       }
     }
   }
@@ -791,6 +810,8 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   *result = std::move(init);
   CalibrationResult& R = *result;
   const Eigen::Matrix3d Rw = R.ref_from_world.R().transpose();
+  rep.centre_cov_ref.assign(m, -Eigen::Matrix3d::Identity());
+  rep.offset_std_s.assign(m, -1);
   double all = 0;
   int n_all = 0;
   for (int c = 0; c < m; ++c) {
@@ -816,6 +837,8 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
       cc.time_rate = 0;
       cc.time_offset_std_s = 0;
       cc.time_rate_std = 0;
+      rep.centre_cov_ref[c] = Eigen::Matrix3d::Zero();
+      rep.offset_std_s[c] = 0;
       continue;
     }
     const double r = clock[c][1];
@@ -828,6 +851,8 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
           std::sqrt(std::max(0.0, C(0, 0) - 2 * tb * C(0, 1) + tb * tb * C(1, 1)));
       cc.time_rate_std = unsync.estimate_rates ? std::sqrt(std::max(0.0, C(1, 1))) : 0;
     }
+    rep.offset_std_s[c] = C(0, 0) >= 0 ? cc.time_offset_std_s : -1;
+    rep.centre_cov_ref[c] = centre_cov[c];
     if (centre_cov[c](0, 0) >= 0) {
       const Eigen::Matrix3d W = Rw * centre_cov[c] * Rw.transpose();
       cc.position_std = W.diagonal().cwiseMax(0).cwiseSqrt();
@@ -853,6 +878,68 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   R.usable = R.cameras[ref].calibrated && n_cal >= 2;
   if (!R.usable && R.why.empty()) R.why = "fewer than two cameras calibrated";
   if (report) *report = rep;
+  return true;
+}
+
+bool NoiseFreeTwin(const Dataset& ds, const std::vector<MarkerObservation>& labelled_true,
+                   Dataset* twin, std::string* error) {
+  std::map<std::pair<int64_t, int>, double> time_of;
+  for (const BlobObservation& b : ds.blobs) time_of[{b.frame, b.camera}] = b.t;
+  Dataset d = ds;
+  d.blobs.clear();
+  d.points.clear();
+  for (const MarkerObservation& o : labelled_true) {
+    const auto it = time_of.find({o.frame, o.camera});
+    if (it == time_of.end()) {
+      if (error)
+        *error = "truth/blobs_labelled.csv has camera " + std::to_string(o.camera) + "'s frame " +
+                 std::to_string(o.frame) + ", blobs.csv does not";
+      return false;
+    }
+    BlobObservation b;
+    b.frame = o.frame;
+    b.camera = o.camera;
+    b.uv = o.uv;
+    b.t = it->second;
+    d.blobs.push_back(b);
+  }
+  std::stable_sort(d.blobs.begin(), d.blobs.end(),
+                   [](const BlobObservation& x, const BlobObservation& y) {
+                     return x.frame != y.frame ? x.frame < y.frame : x.camera < y.camera;
+                   });
+  *twin = std::move(d);
+  return true;
+}
+
+bool UnsyncCrb(const Dataset& twin, const std::vector<Rigid3d>& true_cam_from_world,
+               const CalibrateOptions& options, UnsyncOptions unsync, double sigma_px,
+               UnsyncReport* report, double* gap_m, std::string* error) {
+  const int m = static_cast<int>(twin.cameras.size());
+  if (static_cast<int>(true_cam_from_world.size()) != m) {
+    if (error) *error = "the truth has another number of cameras than the dataset";
+    return false;
+  }
+  unsync.covariance_sigma_px = sigma_px;
+  unsync.covariance_rates_held = !unsync.estimate_rates;
+  unsync.estimate_rates = true;
+  unsync.compute_covariance = true;
+  unsync.nearest_only = false;
+  CalibrationResult r;
+  if (!CalibrateUnsynchronized(twin, options, unsync, &r, report, error)) return false;
+  const int ref = options.reference_camera;
+  const Rigid3d true_ref_from_world = true_cam_from_world[ref];
+  *gap_m = 0;
+  for (int c = 0; c < m; ++c) {
+    if (!r.cameras[c].calibrated) {
+      if (error)
+        *error = "camera " + std::to_string(c) +
+                 " is not calibrated from the noise-free data: " + r.cameras[c].reason;
+      return false;
+    }
+    // Centres in the reference camera's frame: the estimate's and the truth's.
+    const Rigid3d tru = true_cam_from_world[c] * true_ref_from_world.Inverse();
+    *gap_m = std::max(*gap_m, (r.state.cam_from_ref[c].Center() - tru.Center()).norm());
+  }
   return true;
 }
 
