@@ -11,10 +11,7 @@
 #include "host/lib/args.h"
 #include "host/lib/calibrate.h"
 #include "host/lib/calibration_io.h"
-#if __has_include("host/lib/capture.h")
 #include "host/lib/capture.h"
-#define VSN_HAVE_CAPTURE 1
-#endif
 #include "host/lib/dataset.h"
 #include "host/lib/dataset_check.h"
 #include "host/lib/interrupt.h"
@@ -218,7 +215,6 @@ int RunCalibrate(int argc, char** argv) {
       std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
       return 1;
     }
-#ifdef VSN_HAVE_CAPTURE
     CaptureStats stats;
     if (!DatasetFromLog(log_path, cameras, wand, &ds, &stats, &err)) {
       std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
@@ -228,10 +224,6 @@ int RunCalibrate(int argc, char** argv) {
     if (quiet && stats.input.log_bad_spans > 0)
       std::fprintf(stderr, "vsncal calibrate: %s: %s\n", log_path.c_str(),
                    LogDamageText(stats.input).c_str());
-#else
-    std::fprintf(stderr, "vsncal calibrate: --log is not available yet (no capture module)\n");
-    return 1;
-#endif
   } else {
     if (dataset_dir.empty()) {
       return args.Usage("a dataset folder (or --log) is required");

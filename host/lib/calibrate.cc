@@ -12,10 +12,7 @@
 #include "host/lib/registration.h"
 #include "host/lib/resection.h"
 #include "host/lib/standardized_residuals.h"
-#if __has_include("host/lib/pairwise.h")
 #include "host/lib/pairwise.h"
-#define VSN_HAVE_PAIRWISE 1
-#endif
 #include "host/lib/world_frame.h"
 
 namespace vsn {
@@ -1517,7 +1514,6 @@ bool Calibrate(const Dataset& ds, const CalibrateOptions& opt, CalibrationResult
     // the given poses start the bundle adjustment: no pairwise stage
     return CalibrateFromPairs(ds, views, pairs, opt, result, error);
   }
-#ifdef VSN_HAVE_PAIRWISE
   if (!opt.fallback_pairwise) {
     PairwiseOptions pw;
     pw.min_common_frames = opt.pair_min_common_frames;
@@ -1525,7 +1521,6 @@ bool Calibrate(const Dataset& ds, const CalibrateOptions& opt, CalibrationResult
     pw.num_threads = opt.num_threads;
     pairs = CalibrateAllPairs(ds.cameras, views, ds.wand, pw);
   }
-#endif
   {
     // The minimal stage of pair_init.h for every pair the full stage did not
     // calibrate (or for all of them when it is absent or not wanted).

@@ -1,7 +1,8 @@
-// A minimal pairwise initialisation used by Calibrate() only while the full
-// pairwise stage (host/lib/pairwise.h: essential matrix on bearings in a
-// seeded RANSAC, the four decompositions, scale from the wand, pairwise BA)
-// is not in the tree: OpenCV's 5-point RANSAC on normalised image
+// A second, minimal pairwise initialisation: Calibrate() runs it for every
+// pair the full stage (host/lib/pairwise.h: essential matrix on bearings in
+// a seeded RANSAC, the four decompositions, scale from the wand, pairwise
+// BA) failed, and for all pairs with --fallback-pairwise (tests/host/
+// test_pair_init.cc measures it): OpenCV's 5-point RANSAC on normalised image
 // coordinates of the bearings, cv::recoverPose's cheirality test, scale from
 // the median reconstructed wand length, and the pair's two-view RMS (px)
 // without a pairwise BA, as the vision graph's weight. Good enough to start
@@ -22,6 +23,8 @@ struct PairInitOptions {
   int max_frames = 300;                   // frames used per pair (evenly spread), for speed
   double ransac_threshold_px = 2;         // RANSAC inlier threshold (px at the mean focal length)
   uint64_t seed = 1;                      // OpenCV's RNG seed (reproducible RANSAC)
+  double min_used_fraction = 0.25;        // fewer frames reconstruct the wand's length within
+                                          // 1 %: the pair is refused
   std::vector<std::pair<int, int>> only;  // calibrate just these pairs (a < b); empty = all
 };
 
