@@ -113,6 +113,10 @@ int vsn_edge_status_check(const void *buf, int len, char *err, int errlen) {
   if (reader_skip(&r, 2 + 2 + 2 + 4 + 4 + 4 + 2 + 4 + 4 + 4) < 0) goto truncated;
   if (check_string(&r, "version", err, errlen) < 0) return -1;
   if (check_string(&r, "message", err, errlen) < 0) return -1;
+  /* mask_state, saving_frames 1 each; config_sequence 8; configs_applied,
+   * configs_refused, configs_malformed, refused_fields 4 each */
+  if (reader_skip(&r, 1 + 1 + 8 + 4 * 4) < 0) goto truncated;
+  if (check_string(&r, "refused", err, errlen) < 0) return -1;
   if (r.pos != len) {
     set_err(err, errlen, "%d trailing bytes", len - r.pos);
     return -1;

@@ -168,6 +168,13 @@ static void fill_status(vsn_edge_status_t *s, char *source, char *fmt, char *ver
   s->frame_rate = 100.0f;
   s->version = ver;
   s->message = msg;
+  s->mask_state = VSN_EDGE_STATUS_T_MASK_IN_FORCE;
+  s->config_sequence = 1767225600000000LL;
+  s->configs_applied = 2;
+  s->configs_refused = 1;
+  s->configs_malformed = 5;
+  s->refused_fields = 8;
+  s->refused = msg;
 }
 
 static void test_edge_status_round_trip_and_corruption(void **state) {
@@ -188,6 +195,9 @@ static void test_edge_status_round_trip_and_corruption(void **state) {
   assert_string_equal(d.message, msg);
   assert_int_equal(d.max_blobs, 40);
   assert_true(d.frame_rate == 100.0f);
+  assert_int_equal(d.configs_malformed, 5);
+  assert_int_equal(d.refused_fields, 8);
+  assert_string_equal(d.refused, msg);
   vsn_edge_status_t_decode_cleanup(&d);
 
   for (int cut = 0; cut < len; cut++) {
