@@ -141,8 +141,8 @@ int filesrc_open_raw(filesrc_t *s, const char *path, int width, int height, doub
 /* Sleeps until frame `index` is due at the configured rate. */
 static void pace(filesrc_t *s) {
   if (s->fps <= 0) return;
-  if (s->index == 0) s->t0_us = source_now_mono_us();
-  int64_t due = s->t0_us + (int64_t)((double)s->index * 1e6 / s->fps);
+  if (s->index == s->pace_index0) s->t0_us = source_now_mono_us();
+  int64_t due = s->t0_us + (int64_t)((double)(s->index - s->pace_index0) * 1e6 / s->fps);
   struct timespec ts = {(time_t)(due / 1000000), (long)(due % 1000000) * 1000};
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
   }
@@ -218,4 +218,11 @@ void filesrc_close(filesrc_t *s) {
   s->file_buf = NULL;
   s->pix = NULL;
   s->fd = -1;
+}
+
+int filesrc_set_fps(filesrc_t *s, double fps) {
+  if (!(fps >= 0)) return -EINVAL;
+  s->fps = fps;
+  s->pace_index0 = s->index; /* the new pace counts from the next frame */
+  return 0;
 }

@@ -25,7 +25,8 @@ typedef struct filesrc {
   uint8_t *pix;    /* the 8-bit frame [width * height], owned */
   int64_t index;   /* next frame index */
   double fps;      /* pacing, frames/s; 0 = as fast as possible */
-  int64_t t0_us;   /* monotonic time of the first frame, for pacing */
+  int64_t t0_us;   /* monotonic time of frame pace_index0, for pacing */
+  int64_t pace_index0; /* the frame the current pace counts from */
   char path[1280]; /* the file of the last frame, for messages */
   size_t trailing; /* raw: bytes after the last whole frame at the end (0 = the stream
                       size is a multiple of width * height) */
@@ -40,5 +41,8 @@ int filesrc_open_raw(filesrc_t *s, const char *path, int width, int height, doub
  * with the partial frame's bytes in s->trailing. */
 int filesrc_next(filesrc_t *s, source_frame_t *f, char *err, int errlen);
 void filesrc_close(filesrc_t *s);
+/* Changes the replay pace from the next frame on (frames/s, 0 = as fast as
+ * possible). 0, or -EINVAL. */
+int filesrc_set_fps(filesrc_t *s, double fps);
 
 #endif

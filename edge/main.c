@@ -14,6 +14,7 @@
 #include <linux/videodev2.h>
 
 #include "edge/blobs.h"
+#include "edge/config.h"
 #include "edge/filesrc.h"
 #include "edge/pgm.h"
 #include "edge/publish.h"
@@ -27,7 +28,8 @@ static const char usage[] =
     "usage: vsn-edge (--device PATH | --images DIR | --raw FILE --size WxH) [options]\n"
     "Finds IR marker blobs in every frame and publishes one vsn.blob_list_t per frame\n"
     "on LCM channel VSN_BLOBS_<camera-id> and a vsn.edge_status_t about once a second\n"
-    "on VSN_STATUS_<camera-id>.\n"
+    "on VSN_STATUS_<camera-id>. Takes new settings (vsn.edge_config_t, `vsncal cameras set`)\n"
+    "from VSN_CONFIG_<camera-id> and VSN_CONFIG_all.\n"
     "\n"
     "Sources (exactly one):\n"
     "  --device PATH         V4L2 capture device, e.g. /dev/video0\n"
@@ -58,7 +60,8 @@ static const char usage[] =
     "  --lcm-url URL         LCM provider (default: LCM's; file:///path?mode=w writes a log)\n"
     "  --no-lcm              do not publish on LCM\n"
     "  --csv FILE            also write the blobs as CSV: frame,camera,u,v,area,intensity\n"
-    "  --save-frames DIR     write frames as PGM (DIR/frame_NNNNNN.pgm)\n"
+    "  --save-frames DIR     write frames as PGM (DIR/frame_NNNNNN.pgm); a config from the\n"
+    "                        host can stop and restart the saving\n"
     "  --every N             with --save-frames: every Nth frame (default 1)\n"
     "  --status-interval S   seconds between status messages (default 1)\n"
     "  --quiet               no summary on stderr\n"
@@ -330,8 +333,17 @@ typedef struct stats {
   int state, width, height;
 } stats_t;
 
-static void send_status(publish_t *pub, const options_t *o, const blobs_config_t *det, stats_t *s,
-                        int64_t now) {
+/* The settings in force that the host's configs change. */
+typedef struct live {
+  int32_t exposure_us; /* 0 = driver default */
+  float gain;          /* 0 = driver default */
+  float frame_rate;    /* 0 = driver default / as fast as possible */
+  int mask_state;      /* VSN_EDGE_STATUS_T_MASK_* */
+  int saving;          /* 1 while --save-frames writes frames */
+} live_t;
+
+static void send_status(publish_t *pub, const options_t *o, const blobs_config_t *det,
+                        const live_t *lv, const config_t *cf, stats_t *s, int64_t now) {
   vsn_edge_status_t m;
   memset(&m, 0, sizeof(m));
   double dt = (now - s->last_status_us) * 1e-6;
@@ -352,14 +364,39 @@ static void send_status(publish_t *pub, const options_t *o, const blobs_config_t
   m.max_area = det->max_area;
   m.max_elongation = det->max_elongation;
   m.max_blobs = (int16_t)det->max_blobs;
-  m.exposure_us = o->exposure_us;
-  m.gain = o->gain;
-  m.frame_rate = (float)o->fps;
+  m.exposure_us = lv->exposure_us;
+  m.gain = lv->gain;
+  m.frame_rate = lv->frame_rate;
   m.version = VSN_EDGE_VERSION;
   m.message = s->message;
+  m.mask_state = (int8_t)lv->mask_state;
+  m.saving_frames = (int8_t)lv->saving;
+  m.config_sequence = cf->last_sequence;
+  m.configs_applied = cf->applied;
+  m.configs_refused = cf->refused;
+  m.configs_malformed = cf->malformed;
+  m.refused_fields = cf->refused_fields;
+  m.refused = (char *)cf->refused_text;
   publish_status(pub, &m);
   s->last_status_us = now;
   s->frames_at_last = s->frames;
+}
+
+/* ---- the sources' setters for the host's configs -------------------------------------- */
+
+static int cam_set_exposure(void *src, int32_t us, char *err, int errlen) {
+  return v4l2src_set_exposure(src, us, err, errlen);
+}
+static int cam_set_gain(void *src, float gain, char *err, int errlen) {
+  return v4l2src_set_gain(src, gain, err, errlen);
+}
+static int cam_set_frame_rate(void *src, float fps, char *err, int errlen) {
+  return v4l2src_set_frame_rate(src, fps, err, errlen);
+}
+static int files_set_frame_rate(void *src, float fps, char *err, int errlen) {
+  int rc = filesrc_set_fps(src, fps);
+  if (rc != 0 && err && errlen > 0) snprintf(err, (size_t)errlen, "bad frame rate");
+  return rc;
 }
 
 /* ---- main -------------------------------------------------------------------------------- */
@@ -425,7 +462,7 @@ int main(int argc, char **argv) {
   publish_t pub;
   memset(&pub, 0, sizeof(pub));
   uint8_t *mask = NULL, *seen = NULL;
-  int det_ok = 0, pub_ok = 0;
+  int det_ok = 0, pub_ok = 0, cf_ok = 0;
   if (blobs_init(&det, st.width, st.height) != 0) {
     fprintf(stderr, "vsn-edge: cannot size the detector for %dx%d\n", st.width, st.height);
     exit_code = 1;
@@ -434,10 +471,11 @@ int main(int argc, char **argv) {
   det_ok = 1;
   blobs_config_t cfg = o.det;
   size_t npix = (size_t)st.width * (size_t)st.height;
-  if (o.mask || o.learn_mask) {
+  /* Always: the host may ask to learn a mask at any time. */
+  {
     mask = calloc(npix, 1);
-    seen = o.learn_mask ? calloc(npix, 1) : NULL;
-    if (!mask || (o.learn_mask && !seen)) {
+    seen = calloc(npix, 1);
+    if (!mask || !seen) {
       fprintf(stderr, "vsn-edge: out of memory\n");
       exit_code = 1;
       goto done;
@@ -458,6 +496,38 @@ int main(int argc, char **argv) {
     goto done;
   }
   pub_ok = 1;
+  config_t cf;
+  if (config_init(&cf, pub.lcm, o.camera_id) != 0) {
+    fprintf(stderr, "vsn-edge: cannot subscribe to VSN_CONFIG_%d\n", o.camera_id);
+    exit_code = 1;
+    goto done;
+  }
+  cf_ok = 1;
+  live_t lv = {o.exposure_us, o.gain, (float)o.fps,
+               o.mask ? VSN_EDGE_STATUS_T_MASK_IN_FORCE
+                      : o.learn_mask ? VSN_EDGE_STATUS_T_MASK_LEARNING : VSN_EDGE_STATUS_T_MASK_NONE,
+               o.save_dir != NULL};
+  int learning = o.learn_mask != NULL; /* learning a mask from the coming frames */
+  int64_t learn_first = 0;             /* st.frames when the learning started */
+  int learn_from_host = 0;             /* the learning was asked by a config */
+  config_target_t tgt;
+  memset(&tgt, 0, sizeof(tgt));
+  tgt.det = &cfg;
+  tgt.exposure_us = &lv.exposure_us;
+  tgt.gain = &lv.gain;
+  tgt.frame_rate = &lv.frame_rate;
+  tgt.can_save = o.save_dir != NULL;
+  if (is_v4l2) {
+    tgt.set_exposure = cam_set_exposure;
+    tgt.set_gain = cam_set_gain;
+    tgt.set_frame_rate = cam_set_frame_rate;
+    tgt.src = &vs;
+    tgt.src_name = "the camera";
+  } else {
+    tgt.set_frame_rate = files_set_frame_rate;
+    tgt.src = &fs;
+    tgt.src_name = o.images ? "the image-file source" : "the raw-file source";
+  }
   if (o.csv && publish_open_csv(&pub, o.csv, err, sizeof(err)) != 0) {
     fprintf(stderr, "vsn-edge: %s\n", err);
     exit_code = 1;
@@ -485,7 +555,7 @@ int main(int argc, char **argv) {
 
   st.state = VSN_EDGE_STATUS_T_STATE_STREAMING;
   int64_t interval_us = (int64_t)(o.status_interval * 1e6);
-  send_status(&pub, &o, &cfg, &st, source_now_mono_us());
+  send_status(&pub, &o, &cfg, &lv, &cf, &st, source_now_mono_us());
   int64_t pending_dropped = 0; /* reported in the next message */
   blobs_result_t res;
 
@@ -529,8 +599,8 @@ int main(int argc, char **argv) {
       m.sequence = f.sequence;
       m.t_mono_us = f.t_mono_us;
       m.t_realtime_us = f.t_realtime_us;
-      m.exposure_us = o.exposure_us;
-      m.gain = o.gain;
+      m.exposure_us = lv.exposure_us;
+      m.gain = lv.gain;
       m.threshold = cfg.threshold;
       m.flags = (f.monotonic ? 0 : VSN_BLOB_LIST_T_FLAG_TIMESTAMP_NOT_MONOTONIC) |
                 (cfg.mask ? VSN_BLOB_LIST_T_FLAG_MASKED : 0);
@@ -543,7 +613,7 @@ int main(int argc, char **argv) {
         snprintf(st.message, sizeof(st.message), "LCM publish failed (%lld messages so far)",
                  (long long)pub.publish_errors);
       }
-      if (o.save_dir && f.index % o.every == 0) {
+      if (lv.saving && f.index % o.every == 0) {
         char path[1400];
         snprintf(path, sizeof(path), "%s/frame_%06lld.pgm", o.save_dir, (long long)f.index);
         int wr = pgm_write_8bit(path, f.img.buf, f.img.width, f.img.height, f.img.stride);
@@ -554,24 +624,52 @@ int main(int argc, char **argv) {
           if (st.saves_failed == 1) fprintf(stderr, "vsn-edge: %s\n", st.message);
         }
       }
-      if (o.learn_mask && !cfg.mask) {
+      if (learning) {
         learn_frame(&f.img, cfg.threshold, seen);
-        if (st.frames >= o.learn_frames) {
+        if (st.frames - learn_first >= o.learn_frames) {
           grow_mask(seen, st.width, st.height, 2, mask);
-          int wr = pgm_write_8bit(o.learn_mask, mask, st.width, st.height, st.width);
-          if (wr != 0) {
-            fprintf(stderr, "vsn-edge: %s: %s\n", o.learn_mask, strerror(-wr));
-            exit_code = 1;
-            break;
+          learning = 0;
+          if (o.learn_mask) {
+            int wr = pgm_write_8bit(o.learn_mask, mask, st.width, st.height, st.width);
+            if (wr != 0 && !learn_from_host) { /* the --learn-mask of the command line */
+              fprintf(stderr, "vsn-edge: %s: %s\n", o.learn_mask, strerror(-wr));
+              exit_code = 1;
+              break;
+            }
+            if (wr != 0) st.output_errors++;
           }
           cfg.mask = mask;
           cfg.mask_stride = st.width;
-          snprintf(st.message, sizeof(st.message), "mask learned from %d frames: %s",
-                   o.learn_frames, o.learn_mask);
+          lv.mask_state = VSN_EDGE_STATUS_T_MASK_IN_FORCE;
+          snprintf(st.message, sizeof(st.message), "mask learned from %d frames%s%s",
+                   o.learn_frames, o.learn_mask ? ": " : "", o.learn_mask ? o.learn_mask : "");
         }
       }
     }
-    if (now - st.last_status_us >= interval_us) send_status(&pub, &o, &cfg, &st, now);
+    /* The host's configs: never blocks, nothing allocated when none came. */
+    if (config_poll(&cf, &tgt) > 0) {
+      if (cf.mask_request == VSN_EDGE_CONFIG_T_MASK_LEARN) {
+        memset(seen, 0, npix);
+        cfg.mask = NULL;
+        learning = 1;
+        learn_first = st.frames;
+        learn_from_host = 1;
+        lv.mask_state = VSN_EDGE_STATUS_T_MASK_LEARNING;
+      } else if (cf.mask_request == VSN_EDGE_CONFIG_T_MASK_CLEAR) {
+        cfg.mask = NULL;
+        learning = 0;
+        lv.mask_state = VSN_EDGE_STATUS_T_MASK_NONE;
+      }
+      if (cf.save_request) lv.saving = cf.save_request == VSN_EDGE_CONFIG_T_SAVE_START;
+      cf.mask_request = cf.save_request = 0;
+      snprintf(st.message, sizeof(st.message), "config %lld applied%s%.300s",
+               (long long)cf.last_sequence, cf.refused_fields ? ", refused: " : "",
+               cf.refused_text);
+      if (!o.quiet) fprintf(stderr, "vsn-edge: %s\n", st.message);
+      now = source_now_mono_us();
+      send_status(&pub, &o, &cfg, &lv, &cf, &st, now); /* the host waits for it */
+    }
+    if (now - st.last_status_us >= interval_us) send_status(&pub, &o, &cfg, &lv, &cf, &st, now);
   }
 
   if (o.raw && exit_code == 0) {
@@ -587,7 +685,7 @@ int main(int argc, char **argv) {
               (long long)fs.index, o.width, o.height);
   }
   st.state = VSN_EDGE_STATUS_T_STATE_STOPPED;
-  send_status(&pub, &o, &cfg, &st, source_now_mono_us());
+  send_status(&pub, &o, &cfg, &lv, &cf, &st, source_now_mono_us());
   if (!o.quiet)
     fprintf(stderr, "vsn-edge: %lld frames, %lld dropped, %lld errors, %lld reconnects\n",
             (long long)st.frames, (long long)st.dropped, (long long)(st.errors + st.output_errors),
@@ -617,6 +715,7 @@ done:
       if (to_file) exit_code = 1;
     }
   }
+  if (cf_ok) config_close(&cf);
   if (det_ok) blobs_release(&det);
   free(mask);
   free(seen);

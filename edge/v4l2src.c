@@ -319,6 +319,74 @@ void v4l2src_close(v4l2src_t *v) {
   v->pix_cap = 0;
 }
 
+/* ---- controls while streaming (the host's configs) ---------------------------------- */
+
+static int ctrl_fail(char *err, int errlen, int e, const char *what) {
+  if (err && errlen > 0) snprintf(err, (size_t)errlen, "%s: %s", what, strerror(e));
+  return -e;
+}
+
+/* 1 when the driver has control id (and it is not disabled). */
+static int has_control(const v4l2src_t *v, uint32_t id) {
+  struct v4l2_queryctrl q;
+  memset(&q, 0, sizeof(q));
+  q.id = id;
+  return xioctl(v->fd, VIDIOC_QUERYCTRL, &q) == 0 && !(q.flags & V4L2_CTRL_FLAG_DISABLED);
+}
+
+static int set_control_now(v4l2src_t *v, uint32_t id, int32_t value, const char *name, char *err,
+                           int errlen) {
+  if (v->fd < 0) return ctrl_fail(err, errlen, ENODEV, "the device is being reconnected");
+  if (!has_control(v, id)) {
+    if (err && errlen > 0) snprintf(err, (size_t)errlen, "the driver has no %s control", name);
+    return -ENOTTY;
+  }
+  struct v4l2_control c = {.id = id, .value = value};
+  if (xioctl(v->fd, VIDIOC_S_CTRL, &c) != 0) return ctrl_fail(err, errlen, errno, name);
+  return 0;
+}
+
+int v4l2src_set_exposure(v4l2src_t *v, int32_t exposure_us, char *err, int errlen) {
+  if (exposure_us < 1) return ctrl_fail(err, errlen, EINVAL, "exposure");
+  if (v->fd >= 0 && has_control(v, V4L2_CID_EXPOSURE_AUTO)) {
+    int rc = set_control_now(v, V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_MANUAL, "manual exposure",
+                             err, errlen);
+    if (rc != 0) return rc;
+  }
+  /* V4L2_CID_EXPOSURE_ABSOLUTE is in units of 100 us. */
+  int32_t units = (exposure_us + 50) / 100;
+  int rc = set_control_now(v, V4L2_CID_EXPOSURE_ABSOLUTE, units < 1 ? 1 : units, "exposure", err,
+                           errlen);
+  if (rc == 0) v->cfg.exposure_us = exposure_us; /* a re-open sets it again */
+  return rc;
+}
+
+int v4l2src_set_gain(v4l2src_t *v, float gain, char *err, int errlen) {
+  if (!(gain > 0)) return ctrl_fail(err, errlen, EINVAL, "gain");
+  int rc = set_control_now(v, V4L2_CID_GAIN, (int32_t)(gain + 0.5f), "gain", err, errlen);
+  if (rc == 0) v->cfg.gain = gain;
+  return rc;
+}
+
+int v4l2src_set_frame_rate(v4l2src_t *v, double fps, char *err, int errlen) {
+  if (!(fps > 0)) return ctrl_fail(err, errlen, EINVAL, "frame rate");
+  if (v->fd < 0) return ctrl_fail(err, errlen, ENODEV, "the device is being reconnected");
+  struct v4l2_streamparm p;
+  memset(&p, 0, sizeof(p));
+  p.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  if (xioctl(v->fd, VIDIOC_G_PARM, &p) != 0 ||
+      !(p.parm.capture.capability & V4L2_CAP_TIMEPERFRAME)) {
+    if (err && errlen > 0) snprintf(err, (size_t)errlen, "the driver has no frame rate setting");
+    return -ENOTTY;
+  }
+  p.parm.capture.timeperframe.numerator = 1000;
+  p.parm.capture.timeperframe.denominator = (uint32_t)(fps * 1000.0 + 0.5);
+  /* Many drivers refuse while streaming (EBUSY): reported, stream unchanged. */
+  if (xioctl(v->fd, VIDIOC_S_PARM, &p) != 0) return ctrl_fail(err, errlen, errno, "frame rate");
+  v->cfg.fps = fps;
+  return 0;
+}
+
 static void sleep_us(int64_t us) {
   if (us <= 0) return;
   struct timespec ts = {(time_t)(us / 1000000), (long)(us % 1000000) * 1000};

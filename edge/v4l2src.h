@@ -80,6 +80,15 @@ int v4l2src_next(v4l2src_t *v, source_frame_t *f, int timeout_ms);
 
 void v4l2src_close(v4l2src_t *v);
 
+/* While streaming (the host's configs): set exposure (microseconds, manual
+ * mode), gain (driver units of V4L2_CID_GAIN) or frame rate. 0, or a negative
+ * code with a one-line reason in err: the driver has no such control
+ * (-ENOTTY), refuses the value or is busy, or the device is being
+ * reconnected. A value set is kept for re-opens. */
+int v4l2src_set_exposure(v4l2src_t *v, int32_t exposure_us, char *err, int errlen);
+int v4l2src_set_gain(v4l2src_t *v, float gain, char *err, int errlen);
+int v4l2src_set_frame_rate(v4l2src_t *v, double fps, char *err, int errlen);
+
 /* "GREY", "Y16", ... of a fourcc into out[8]; returns out. */
 const char *v4l2src_fourcc_name(uint32_t fourcc, char out[8]);
 /* Parses "GREY", "Y8", "Y10", "Y12", "Y16", "NV12", "YU12", "YUYV"; 0 when
