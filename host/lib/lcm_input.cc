@@ -221,6 +221,24 @@ bool ParseEdgeStatus(const std::string& channel, const void* data, int len, int6
   status->frames_dropped = msg.frames_dropped;
   status->errors = msg.errors;
   status->message = Printable(msg.message, 200);
+  status->source = Printable(msg.source, 200);
+  status->version = Printable(msg.version, 100);
+  status->width = msg.width;
+  status->height = msg.height;
+  status->threshold = msg.threshold;
+  status->min_area = msg.min_area;
+  status->max_area = msg.max_area;
+  status->exposure_us = msg.exposure_us;
+  status->gain = std::isfinite(msg.gain) ? msg.gain : 0.0;
+  status->frame_rate = std::isfinite(msg.frame_rate) ? msg.frame_rate : 0.0;
+  status->mask_state = msg.mask_state;
+  status->saving_frames = msg.saving_frames != 0;
+  status->config_sequence = msg.config_sequence;
+  status->configs_applied = msg.configs_applied;
+  status->configs_refused = msg.configs_refused;
+  status->configs_malformed = msg.configs_malformed;
+  status->refused_fields = msg.refused_fields;
+  status->refused = Printable(msg.refused, 200);
   return true;
 }
 
