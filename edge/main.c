@@ -698,6 +698,7 @@ int main(int argc, char **argv) {
   }
 
 done:
+  if (cf_ok) config_close(&cf); /* before publish_close destroys the LCM instance */
   if (pub_ok) {
     /* Nothing partial: drop the CSV of a failed run. */
     if (exit_code != 0) publish_discard_csv(&pub);
@@ -715,7 +716,6 @@ done:
       if (to_file) exit_code = 1;
     }
   }
-  if (cf_ok) config_close(&cf);
   if (det_ok) blobs_release(&det);
   free(mask);
   free(seen);
