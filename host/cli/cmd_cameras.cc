@@ -104,8 +104,9 @@ void PrintEdge(int id, const EdgeStatus& s) {
               static_cast<long long>(s.frames_dropped), static_cast<long long>(s.errors));
   std::printf("  source %s, %dx%d, %s\n", s.source.c_str(), s.width, s.height, s.version.c_str());
   std::printf("  settings: %s\n", EdgeSettingsText(s).c_str());
-  std::printf("  configs: %d applied, %d refused, %d malformed%s%s\n", s.configs_applied,
-              s.configs_refused, s.configs_malformed, s.refused.empty() ? "" : "; last refused: ",
+  std::printf("  configs: %d applied, %d refused, %d malformed, last sequence %lld%s%s\n",
+              s.configs_applied, s.configs_refused, s.configs_malformed,
+              static_cast<long long>(s.config_sequence), s.refused.empty() ? "" : "; refused: ",
               s.refused.c_str());
   if (!s.message.empty()) std::printf("  message: %s\n", s.message.c_str());
 }
