@@ -133,7 +133,7 @@ bool ForEachLcmEvent(const Scene& scene, const SimResult& result,
         ++frames_done[c];
       }
       if ((f + 1) % status_every == 0) {
-        vsn::edge_status_t st;
+        vsn::edge_status_t st{};  // every field, the config ones too (0 = none handled)
         st.camera_id = static_cast<int16_t>(c);
         st.t_realtime_us = t.t_realtime_us + 50;
         st.state = vsn::edge_status_t::STATE_STREAMING;
