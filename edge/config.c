@@ -26,12 +26,12 @@ static int malformed(config_t *c, const char *channel, const char *why) {
 }
 
 /* A source control the source lacks, or whose setter failed (rc != 0). */
-static int control_refused(config_t *c, const config_target_t *t, int32_t field,
-                           const char *what, int has_setter, int rc, const char *why) {
+static int control_refused(config_t *c, const config_target_t *t, int32_t field, const char *what,
+                           int has_setter, int rc, const char *why) {
   char text[120];
   if (!has_setter) {
-    snprintf(text, sizeof(text), "%s has no %s control",
-             t->src_name ? t->src_name : "the source", what);
+    snprintf(text, sizeof(text), "%s has no %s control", t->src_name ? t->src_name : "the source",
+             what);
     refuse(c, field, what, text);
     return 1;
   }
@@ -47,8 +47,9 @@ static void apply(config_t *c, const vsn_edge_config_t *m, config_target_t *t) {
   if (f & VSN_EDGE_CONFIG_T_FIELD_THRESHOLD) det.threshold = m->threshold;
   if (f & VSN_EDGE_CONFIG_T_FIELD_MIN_AREA) det.min_area = m->min_area;
   if (f & VSN_EDGE_CONFIG_T_FIELD_MAX_AREA) det.max_area = m->max_area;
-  const int32_t det_fields = f & (VSN_EDGE_CONFIG_T_FIELD_THRESHOLD |
-                                  VSN_EDGE_CONFIG_T_FIELD_MIN_AREA | VSN_EDGE_CONFIG_T_FIELD_MAX_AREA);
+  const int32_t det_fields =
+      f & (VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_MIN_AREA |
+           VSN_EDGE_CONFIG_T_FIELD_MAX_AREA);
   char why[120];
   if (det_fields) {
     if (blobs_config_check(&det, why, sizeof(why)) == 0)
@@ -59,8 +60,8 @@ static void apply(config_t *c, const vsn_edge_config_t *m, config_target_t *t) {
   if (f & VSN_EDGE_CONFIG_T_FIELD_EXPOSURE) {
     why[0] = 0;
     int rc = t->set_exposure ? t->set_exposure(t->src, m->exposure_us, why, sizeof(why)) : 0;
-    if (!control_refused(c, t, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE, "exposure", !!t->set_exposure,
-                         rc, why))
+    if (!control_refused(c, t, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE, "exposure", !!t->set_exposure, rc,
+                         why))
       *t->exposure_us = m->exposure_us;
   }
   if (f & VSN_EDGE_CONFIG_T_FIELD_GAIN) {
@@ -86,8 +87,7 @@ static void apply(config_t *c, const vsn_edge_config_t *m, config_target_t *t) {
   }
 }
 
-int config_handle(config_t *c, const char *channel, const void *buf, int len,
-                  config_target_t *t) {
+int config_handle(config_t *c, const char *channel, const void *buf, int len, config_target_t *t) {
   vsn_edge_config_t m;
   char why[128] = "";
   if (vsn_edge_config_decode_checked(buf, len, &m, why, sizeof(why)) != 0)

@@ -49,21 +49,21 @@ typedef struct config_target {
 
 typedef struct config {
   int camera_id;
-  char channel[32];        /* VSN_CONFIG_<id> */
-  lcm_t *lcm;              /* not owned; NULL = no configs (no LCM, or a log) */
+  char channel[32]; /* VSN_CONFIG_<id> */
+  lcm_t *lcm;       /* not owned; NULL = no configs (no LCM, or a log) */
   lcm_subscription_t *sub_one, *sub_all;
-  config_target_t *target; /* during config_poll() only */
-  int handled_in_poll;     /* configs applied by the current config_poll() */
-  int64_t last_sequence;   /* of the last config handled, 0 = none */
-  int32_t applied;         /* configs handled */
-  int32_t refused;         /* ... with at least one field refused */
-  int32_t malformed;       /* configs that failed the check */
-  int32_t refused_fields;  /* FIELD_* bits refused in the last config handled */
-  char refused_text[200];  /* why ("" when nothing refused) */
-  char malformed_text[160];/* the last malformed config's reason */
-  int mask_request;        /* MASK_LEARN / MASK_CLEAR asked by the last config, 0 = none;
-                              the caller acts on it and clears it */
-  int save_request;        /* SAVE_START / SAVE_STOP, likewise */
+  config_target_t *target;  /* during config_poll() only */
+  int handled_in_poll;      /* configs applied by the current config_poll() */
+  int64_t last_sequence;    /* of the last config handled, 0 = none */
+  int32_t applied;          /* configs handled */
+  int32_t refused;          /* ... with at least one field refused */
+  int32_t malformed;        /* configs that failed the check */
+  int32_t refused_fields;   /* FIELD_* bits refused in the last config handled */
+  char refused_text[200];   /* why ("" when nothing refused) */
+  char malformed_text[160]; /* the last malformed config's reason */
+  int mask_request;         /* MASK_LEARN / MASK_CLEAR asked by the last config, 0 = none;
+                               the caller acts on it and clears it */
+  int save_request;         /* SAVE_START / SAVE_STOP, likewise */
 } config_t;
 
 /* Subscribes to VSN_CONFIG_<camera_id> and VSN_CONFIG_all on lcm (NULL: no
@@ -77,7 +77,6 @@ int config_poll(config_t *c, config_target_t *t);
 
 /* Checks and applies one encoded message that came on `channel`; the core
  * of config_poll(), without LCM. Returns CONFIG_*. */
-int config_handle(config_t *c, const char *channel, const void *buf, int len,
-                  config_target_t *t);
+int config_handle(config_t *c, const char *channel, const void *buf, int len, config_target_t *t);
 
 #endif

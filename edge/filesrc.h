@@ -22,14 +22,14 @@ typedef struct filesrc {
   int width, height; /* pixels */
   uint8_t *file_buf; /* images: one whole file [file_cap], owned */
   size_t file_cap;
-  uint8_t *pix;    /* the 8-bit frame [width * height], owned */
-  int64_t index;   /* next frame index */
-  double fps;      /* pacing, frames/s; 0 = as fast as possible */
-  int64_t t0_us;   /* monotonic time of frame pace_index0, for pacing */
+  uint8_t *pix;        /* the 8-bit frame [width * height], owned */
+  int64_t index;       /* next frame index */
+  double fps;          /* pacing, frames/s; 0 = as fast as possible */
+  int64_t t0_us;       /* monotonic time of frame pace_index0, for pacing */
   int64_t pace_index0; /* the frame the current pace counts from */
-  char path[1280]; /* the file of the last frame, for messages */
-  size_t trailing; /* raw: bytes after the last whole frame at the end (0 = the stream
-                      size is a multiple of width * height) */
+  char path[1280];     /* the file of the last frame, for messages */
+  size_t trailing;     /* raw: bytes after the last whole frame at the end (0 = the stream
+                          size is a multiple of width * height) */
 } filesrc_t;
 
 /* Return 0, or -errno with a one-line reason in err. */

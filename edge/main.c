@@ -504,8 +504,9 @@ int main(int argc, char **argv) {
   }
   cf_ok = 1;
   live_t lv = {o.exposure_us, o.gain, (float)o.fps,
-               o.mask ? VSN_EDGE_STATUS_T_MASK_IN_FORCE
-                      : o.learn_mask ? VSN_EDGE_STATUS_T_MASK_LEARNING : VSN_EDGE_STATUS_T_MASK_NONE,
+               o.mask         ? VSN_EDGE_STATUS_T_MASK_IN_FORCE
+               : o.learn_mask ? VSN_EDGE_STATUS_T_MASK_LEARNING
+                              : VSN_EDGE_STATUS_T_MASK_NONE,
                o.save_dir != NULL};
   int learning = o.learn_mask != NULL; /* learning a mask from the coming frames */
   int64_t learn_first = 0;             /* st.frames when the learning started */

@@ -20,7 +20,8 @@ static int64_t ec_read_be64(const uint8_t *p) {
 
 int vsn_edge_config_check(const void *buf, int len, char *err, int errlen) {
   if (!buf || len < 0) return ec_fail(err, errlen, "no buffer%.0lld", 0);
-  if (len < 8) return ec_fail(err, errlen, "message of %lld bytes is shorter than its fingerprint", len);
+  if (len < 8)
+    return ec_fail(err, errlen, "message of %lld bytes is shorter than its fingerprint", len);
   if (ec_read_be64(buf) != __vsn_edge_config_t_get_hash())
     return ec_fail(err, errlen, "wrong fingerprint (not vsn.edge_config_t)%.0lld", 0);
   if (len != VSN_EDGE_CONFIG_BYTES)
@@ -31,11 +32,13 @@ int vsn_edge_config_check(const void *buf, int len, char *err, int errlen) {
 int vsn_edge_config_check_values(const vsn_edge_config_t *m, char *err, int errlen) {
   if (m->camera_id < 0 && m->camera_id != VSN_EDGE_CONFIG_T_ALL_CAMERAS)
     return ec_fail(err, errlen, "camera_id %lld is neither 0..32767 nor ALL_CAMERAS", m->camera_id);
-  if (m->sequence <= 0) return ec_fail(err, errlen, "sequence %lld is not > 0", (long long)m->sequence);
+  if (m->sequence <= 0)
+    return ec_fail(err, errlen, "sequence %lld is not > 0", (long long)m->sequence);
   const int32_t f = m->fields;
   if (f == 0) return ec_fail(err, errlen, "no field set%.0lld", 0);
   if (f & ~VSN_EDGE_CONFIG_T_FIELDS_ALL)
-    return ec_fail(err, errlen, "unknown field bits 0x%llx", (long long)(f & ~VSN_EDGE_CONFIG_T_FIELDS_ALL));
+    return ec_fail(err, errlen, "unknown field bits 0x%llx",
+                   (long long)(f & ~VSN_EDGE_CONFIG_T_FIELDS_ALL));
   if ((f & VSN_EDGE_CONFIG_T_FIELD_THRESHOLD) &&
       (m->threshold < 0 || m->threshold > VSN_EDGE_CONFIG_MAX_THRESHOLD))
     return ec_fail(err, errlen, "threshold %lld outside 0..255", m->threshold);
@@ -59,7 +62,8 @@ int vsn_edge_config_check_values(const vsn_edge_config_t *m, char *err, int errl
       m->mask_command != VSN_EDGE_CONFIG_T_MASK_CLEAR)
     return ec_fail(err, errlen, "mask_command %lld is neither MASK_LEARN nor MASK_CLEAR",
                    m->mask_command);
-  if ((f & VSN_EDGE_CONFIG_T_FIELD_SAVE_FRAMES) && m->save_command != VSN_EDGE_CONFIG_T_SAVE_START &&
+  if ((f & VSN_EDGE_CONFIG_T_FIELD_SAVE_FRAMES) &&
+      m->save_command != VSN_EDGE_CONFIG_T_SAVE_START &&
       m->save_command != VSN_EDGE_CONFIG_T_SAVE_STOP)
     return ec_fail(err, errlen, "save_command %lld is neither SAVE_START nor SAVE_STOP",
                    m->save_command);

@@ -39,7 +39,8 @@ void Usage(FILE* out) {
       "  --exposure-us N    exposure, microseconds (the camera's control)\n"
       "  --gain G           gain, driver units\n"
       "  --frame-rate F     frames per second\n"
-      "  --mask learn|clear learn the static mask from the next frames (wand out of view), or drop it\n"
+      "  --mask learn|clear learn the static mask from the next frames (wand out of view), or drop "
+      "it\n"
       "  --save-frames start|stop   saving frames for intrinsics (vsn-edge --save-frames DIR)\n"
       "A config carries a sequence number (the realtime clock, µs): an edge ignores one\n"
       "it has handled, so a repeat is harmless; `set` repeats it every 0.5 s until answered.\n"
@@ -72,7 +73,8 @@ class EdgeLink {
     if (poll(&p, 1, timeout_ms) > 0 && (p.revents & POLLIN)) lcm_handle(lcm_);
   }
   bool Publish(const std::string& channel, const std::vector<uint8_t>& bytes) {
-    return lcm_publish(lcm_, channel.c_str(), bytes.data(), static_cast<unsigned>(bytes.size())) == 0;
+    return lcm_publish(lcm_, channel.c_str(), bytes.data(), static_cast<unsigned>(bytes.size())) ==
+           0;
   }
   const std::map<int, EdgeStatus>& edges() const { return edges_; }
   int64_t bad() const { return bad_; }
@@ -106,8 +108,8 @@ void PrintEdge(int id, const EdgeStatus& s) {
   std::printf("  settings: %s\n", EdgeSettingsText(s).c_str());
   std::printf("  configs: %d applied, %d refused, %d malformed, last sequence %lld%s%s\n",
               s.configs_applied, s.configs_refused, s.configs_malformed,
-              static_cast<long long>(s.config_sequence), s.refused.empty() ? "" : "; refused: ",
-              s.refused.c_str());
+              static_cast<long long>(s.config_sequence),
+              s.refused.empty() ? "" : "; refused: ", s.refused.c_str());
   if (!s.message.empty()) std::printf("  message: %s\n", s.message.c_str());
 }
 
@@ -189,8 +191,9 @@ int RunSet(const std::string& url, int camera, const EdgeConfigRequest& request,
   }
   for (int id : ids) {
     auto it = link.edges().find(id);
-    const EdgeConfigOutcome outcome =
-        it == link.edges().end() ? EdgeConfigOutcome::kPending : OutcomeOf(it->second, sequence, fields);
+    const EdgeConfigOutcome outcome = it == link.edges().end()
+                                          ? EdgeConfigOutcome::kPending
+                                          : OutcomeOf(it->second, sequence, fields);
     switch (outcome) {
       case EdgeConfigOutcome::kApplied:
         std::printf("camera %d: applied %s; %s\n", id, EdgeConfigFieldNames(fields).c_str(),
@@ -208,9 +211,9 @@ int RunSet(const std::string& url, int camera, const EdgeConfigRequest& request,
         break;
       }
       case EdgeConfigOutcome::kSuperseded:
-        std::fprintf(stderr,
-                     "vsncal cameras set: camera %d handled a newer config meanwhile (another host?)\n",
-                     id);
+        std::fprintf(
+            stderr,
+            "vsncal cameras set: camera %d handled a newer config meanwhile (another host?)\n", id);
         rc = kExitError;
         break;
       case EdgeConfigOutcome::kPending:
@@ -289,7 +292,8 @@ int RunCameras(int argc, char** argv) {
   }
   if (args.failed()) return kExitUsage;
   if (!set) {
-    if (request.Fields() != 0) return args.Usage("settings are given with `vsncal cameras set ID|all`");
+    if (request.Fields() != 0)
+      return args.Usage("settings are given with `vsncal cameras set ID|all`");
     return RunList(url, duration);
   }
   if (target.empty()) return args.Usage("set needs a camera id or `all`");

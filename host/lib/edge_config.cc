@@ -115,15 +115,13 @@ std::string EdgeSettingsText(const EdgeStatus& s) {
   const char* mask = s.mask_state == edge_status_t::MASK_IN_FORCE   ? "in force"
                      : s.mask_state == edge_status_t::MASK_LEARNING ? "learning"
                                                                     : "none";
-  std::snprintf(buf, sizeof(buf),
-                "threshold %d, area %d..%s px, exposure %s, gain %s, rate %s, mask %s%s",
-                s.threshold, s.min_area,
-                s.max_area > 0 ? std::to_string(s.max_area).c_str() : "any",
-                s.exposure_us > 0 ? (std::to_string(s.exposure_us) + " us").c_str() : "default",
-                s.gain > 0 ? std::to_string(s.gain).substr(0, 6).c_str() : "default",
-                s.frame_rate > 0 ? (std::to_string(s.frame_rate).substr(0, 6) + "/s").c_str()
-                                 : "default",
-                mask, s.saving_frames ? ", saving frames" : "");
+  std::snprintf(
+      buf, sizeof(buf), "threshold %d, area %d..%s px, exposure %s, gain %s, rate %s, mask %s%s",
+      s.threshold, s.min_area, s.max_area > 0 ? std::to_string(s.max_area).c_str() : "any",
+      s.exposure_us > 0 ? (std::to_string(s.exposure_us) + " us").c_str() : "default",
+      s.gain > 0 ? std::to_string(s.gain).substr(0, 6).c_str() : "default",
+      s.frame_rate > 0 ? (std::to_string(s.frame_rate).substr(0, 6) + "/s").c_str() : "default",
+      mask, s.saving_frames ? ", saving frames" : "");
   return buf;
 }
 

@@ -17,14 +17,14 @@ constexpr int kAllCameras = -1;  // vsn.edge_config_t ALL_CAMERAS
 
 // The settings to change; unset ones stay as they are on the edge.
 struct EdgeConfigRequest {
-  std::optional<int> threshold;    // DN (8-bit), 0..255
-  std::optional<int> min_area;     // pixels, >= 1
-  std::optional<int> max_area;     // pixels, 0 = no limit
-  std::optional<int> exposure_us;  // microseconds, 1..10000000
-  std::optional<double> gain;      // driver units, (0, 1e6]
+  std::optional<int> threshold;      // DN (8-bit), 0..255
+  std::optional<int> min_area;       // pixels, >= 1
+  std::optional<int> max_area;       // pixels, 0 = no limit
+  std::optional<int> exposure_us;    // microseconds, 1..10000000
+  std::optional<double> gain;        // driver units, (0, 1e6]
   std::optional<double> frame_rate;  // frames/s, (0, 10000]
-  int mask = 0;  // 0, or vsn.edge_config_t MASK_LEARN / MASK_CLEAR
-  int save = 0;  // 0, or SAVE_START / SAVE_STOP
+  int mask = 0;                      // 0, or vsn.edge_config_t MASK_LEARN / MASK_CLEAR
+  int save = 0;                      // 0, or SAVE_START / SAVE_STOP
 
   // The vsn.edge_config_t FIELD_* bits of what is set.
   int32_t Fields() const;

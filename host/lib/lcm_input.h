@@ -58,18 +58,18 @@ struct EdgeStatus {
   // What the edge reports of itself (for `vsncal cameras`): its source and
   // the settings in force, and the host's configs it handled.
   std::string source, version;
-  int width = 0, height = 0;     // pixels
-  int threshold = 0;             // DN (8-bit)
+  int width = 0, height = 0;       // pixels
+  int threshold = 0;               // DN (8-bit)
   int min_area = 0, max_area = 0;  // pixels (max 0 = no limit)
-  int exposure_us = 0;           // 0 = driver default
-  double gain = 0.0;             // 0 = driver default
-  double frame_rate = 0.0;       // 0 = driver default / as fast as possible
-  int mask_state = 0;            // vsn.edge_status_t MASK_*
+  int exposure_us = 0;             // 0 = driver default
+  double gain = 0.0;               // 0 = driver default
+  double frame_rate = 0.0;         // 0 = driver default / as fast as possible
+  int mask_state = 0;              // vsn.edge_status_t MASK_*
   bool saving_frames = false;
-  int64_t config_sequence = 0;   // the last config handled (0 = none)
+  int64_t config_sequence = 0;  // the last config handled (0 = none)
   int configs_applied = 0, configs_refused = 0, configs_malformed = 0;
-  int refused_fields = 0;        // vsn.edge_config_t FIELD_* refused in the last config
-  std::string refused;           // why
+  int refused_fields = 0;  // vsn.edge_config_t FIELD_* refused in the last config
+  std::string refused;     // why
 };
 
 // Why a message was rejected.

@@ -72,8 +72,9 @@ static void test_applies_and_ignores_repeats(void **state) {
   (void)state;
   fixture_t f;
   setup(&f);
-  vsn_edge_config_t m = msg(3, 100, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_MIN_AREA |
-                                        VSN_EDGE_CONFIG_T_FIELD_MAX_AREA | VSN_EDGE_CONFIG_T_FIELD_MASK);
+  vsn_edge_config_t m = msg(3, 100,
+                            VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_MIN_AREA |
+                                VSN_EDGE_CONFIG_T_FIELD_MAX_AREA | VSN_EDGE_CONFIG_T_FIELD_MASK);
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_APPLIED);
   assert_int_equal(f.det.threshold, 120);
   assert_int_equal(f.det.min_area, 3);
@@ -100,13 +101,16 @@ static void test_refuses_what_the_source_lacks(void **state) {
   (void)state;
   fixture_t f;
   setup(&f);
-  vsn_edge_config_t m = msg(3, 5, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_EXPOSURE |
-                                      VSN_EDGE_CONFIG_T_FIELD_GAIN | VSN_EDGE_CONFIG_T_FIELD_SAVE_FRAMES);
+  vsn_edge_config_t m = msg(3, 5,
+                            VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_EXPOSURE |
+                                VSN_EDGE_CONFIG_T_FIELD_GAIN | VSN_EDGE_CONFIG_T_FIELD_SAVE_FRAMES);
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_APPLIED);
   assert_int_equal(f.det.threshold, 120); /* the rest is applied */
-  assert_int_equal(f.c.refused_fields, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE | VSN_EDGE_CONFIG_T_FIELD_GAIN |
+  assert_int_equal(f.c.refused_fields, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE |
+                                           VSN_EDGE_CONFIG_T_FIELD_GAIN |
                                            VSN_EDGE_CONFIG_T_FIELD_SAVE_FRAMES);
-  assert_non_null(strstr(f.c.refused_text, "exposure: the image-file source has no exposure control"));
+  assert_non_null(
+      strstr(f.c.refused_text, "exposure: the image-file source has no exposure control"));
   assert_non_null(strstr(f.c.refused_text, "--save-frames"));
   assert_int_equal(f.exposure_us, 0);
   assert_int_equal(f.c.refused, 1);

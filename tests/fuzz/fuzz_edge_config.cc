@@ -22,7 +22,9 @@ void Require(bool ok) {
   if (!ok) std::abort();
 }
 
-int SetExposure(void*, int32_t us, char*, int) { return us > 100000 ? -22 : 0; }
+int SetExposure(void*, int32_t us, char*, int) {
+  return us > 100000 ? -22 : 0;
+}
 
 }  // namespace
 

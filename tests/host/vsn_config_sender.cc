@@ -92,13 +92,13 @@ int main(int argc, char** argv) {
   m.camera_id = static_cast<int16_t>(cam + 1);
   add(Encode(m), ch);  // another camera's id on this camera's channel
   m = good;
-  add(Encode(m), "VSN_CONFIG_all");  // this camera's id on the broadcast channel
+  add(Encode(m), "VSN_CONFIG_all");         // this camera's id on the broadcast channel
   add(std::vector<uint8_t>(46, 0xff), ch);  // garbage of the right size
   add(std::vector<uint8_t>(3, 0x00), ch);   // garbage, short
   int sent = 0;
   for (size_t i = 0; i < bad.size(); ++i)
-    if (lcm_publish(lcm, channels[i].c_str(), bad[i].data(), static_cast<unsigned>(bad[i].size())) ==
-        0)
+    if (lcm_publish(lcm, channels[i].c_str(), bad[i].data(),
+                    static_cast<unsigned>(bad[i].size())) == 0)
       sent++;
   lcm_destroy(lcm);
   std::printf("%d\n", sent);

@@ -62,12 +62,12 @@ static void test_bad_values(void **state) {
   vsn_edge_config_t d;
   char err[128];
   vsn_edge_config_t m;
-#define EXPECT_BAD(stmt, word)                                   \
-  do {                                                           \
-    m = good();                                                  \
-    stmt;                                                        \
+#define EXPECT_BAD(stmt, word)                                    \
+  do {                                                            \
+    m = good();                                                   \
+    stmt;                                                         \
     assert_int_not_equal(round_trip(&m, &d, err, sizeof err), 0); \
-    assert_non_null(strstr(err, word));                          \
+    assert_non_null(strstr(err, word));                           \
   } while (0)
   EXPECT_BAD(m.camera_id = -2, "camera_id");
   EXPECT_BAD(m.sequence = 0, "sequence");
@@ -120,7 +120,8 @@ static void test_bad_structure(void **state) {
   int accepted = 0;
   for (int k = 0; k < 2000; k++) {
     for (int i = 0; i < VSN_EDGE_CONFIG_BYTES; i++) buf[i] = (uint8_t)rand();
-    accepted += vsn_edge_config_decode_checked(buf, VSN_EDGE_CONFIG_BYTES, &d, err, sizeof err) == 0;
+    accepted +=
+        vsn_edge_config_decode_checked(buf, VSN_EDGE_CONFIG_BYTES, &d, err, sizeof err) == 0;
   }
   assert_int_equal(accepted, 0);
 }
