@@ -61,6 +61,7 @@ while IFS='|' read -r cmd prefix numopt numval valopt flag; do
   fi
 done <<'EOF'
 calibrate||--threads|x|-o|--quiet
+cameras|set 3|--threshold|abc|--lcm-url|
 capture||--duration|abc|--cameras|--quiet
 check|||||--quiet
 convert||--paper-k1|abc|--size|--to-paper
