@@ -4,7 +4,9 @@
 # host/cli/command.h).
 HOST_SRCS := $(wildcard host/lib/*.cc)
 HOST_LIB := $(OBJ)/libvsncal.a
-HOST_LIBS := $(CERES_LIBS) $(OPENCV_LIBS) $(LCM_LIBS) -lm
+# libcivetweb-dev ships no pkg-config file; its CMake config links -ldl.
+CIVETWEB_LIBS := -lcivetweb -ldl
+HOST_LIBS := $(CERES_LIBS) $(OPENCV_LIBS) $(LCM_LIBS) $(CIVETWEB_LIBS) -lm
 CLI_SRCS := $(wildcard host/cli/*.cc)
 VSNCAL := $(BIN)/vsncal
 
@@ -23,3 +25,11 @@ endif
 
 # The version string (Makefile: VERSION_H).
 $(OBJ)/host/cli/main.cc.o: $(VERSION_H)
+
+# The live page of `--http` (host/web/console.html) as a C++ raw string,
+# included by host/lib/console_page.cc.
+CONSOLE_PAGE_INC := $(GEN)/cpp/console_page.inc
+$(CONSOLE_PAGE_INC): host/web/console.html $(GEN_STAMP)
+	@mkdir -p $(@D)
+	@{ printf 'R"VSNPAGE('; cat $<; printf ')VSNPAGE"\n'; } >$@.new && mv $@.new $@
+$(OBJ)/host/lib/console_page.cc.o: $(CONSOLE_PAGE_INC)

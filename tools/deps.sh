@@ -18,6 +18,7 @@ HOST_PKGS=(
   libeigen3-dev libceres-dev
   libopencv-dev
   libcmocka-dev
+  libcivetweb-dev
   libv4l-dev libcamera-dev libcamera-v4l2
   clang libclang-rt-14-dev clang-format cppcheck
   iproute2 procps

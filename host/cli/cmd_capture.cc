@@ -16,6 +16,9 @@
 #include "host/cli/stream_args.h"
 #include "host/lib/args.h"
 #include "host/lib/capture.h"
+#include "host/lib/console_page.h"
+#include "host/lib/console_server.h"
+#include "host/lib/console_state.h"
 #include "host/lib/dataset.h"
 #include "host/lib/io_util.h"
 #include "host/lib/path_util.h"
@@ -36,7 +39,7 @@ void PrintHelp(FILE* out) {
       "                      -o DATASET_DIR [--keep-log FILE] [--duration S] [--quiet]\n"
       "                      [--triangle triangle.yaml] [--fps F] [--window-ms MS]\n"
       "                      [--min-frames N] [--min-coverage F] [--min-pair-frames N]\n"
-      "                      [--sync-clock receive|board]\n\n"
+      "                      [--sync-clock receive|board] [--http [ADDR:]PORT] [--auto-stop]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) and vsn.edge_status_t (VSN_STATUS_<id>)\n"
       "from the edges, validates every message (bad ones are counted and skipped), groups\n"
       "the cameras' frames by hardware trigger and writes a dataset folder (cameras/,\n"
@@ -68,13 +71,21 @@ void PrintHelp(FILE* out) {
       "  --sync-clock CLOCK   align cameras by the host's receive time (receive, default:\n"
       "                       board clocks may differ by any amount, latency differences\n"
       "                       must stay below half a frame period) or by the boards'\n"
-      "                       realtime clocks (board: boards synchronized by PTP/NTP)\n");
+      "                       realtime clocks (board: boards synchronized by PTP/NTP)\n"
+      "  --http [ADDR:]PORT   serve a live page (coverage, trails, vision graph, what is\n"
+      "                       missing, Stop): PORT alone binds 127.0.0.1; ADDR:PORT binds\n"
+      "                       ADDR, and every request then needs the token of the URL\n"
+      "                       printed at start (http://ADDR:PORT/?token=...); Stop needs\n"
+      "                       it on any address. PORT 0: any free port\n"
+      "  --auto-stop          stop by itself once every camera and the vision graph have\n"
+      "                       enough (READY TO CALIBRATE), as Ctrl-C does\n");
 }
 
 int RunCaptureCommand(int argc, char** argv) {
   std::string cameras_dir, wand_path, out_dir, keep_log, triangle_path;
   double min_frames = 200, min_pair = 30, min_cov = 0.3;
-  bool quiet = false, board_clock = false, force = false;
+  bool quiet = false, board_clock = false, force = false, auto_stop = false;
+  std::string http;
   ArgParser args("vsncal capture", argc, argv);
   auto usage = [&](const std::string& msg) { return args.Usage(msg); };
   StreamArgs source;  // --lcm-url, --log, --duration, --fps, --window-ms
@@ -111,6 +122,10 @@ int RunCaptureCommand(int argc, char** argv) {
       quiet = true;
     } else if (args.Is("--force")) {
       force = true;
+    } else if (args.Is("--http")) {
+      if (!args.Value(&http, "PORT or ADDR:PORT")) return kExitUsage;
+    } else if (args.Is("--auto-stop")) {
+      auto_stop = true;
     } else {
       return args.Unknown();
     }
@@ -124,6 +139,11 @@ int RunCaptureCommand(int argc, char** argv) {
   if (wand_path.empty() && triangle && FileExists(out_dir + "/wand.yaml"))
     wand_path = out_dir + "/wand.yaml";
   if (wand_path.empty() && !triangle) return usage("--wand is required");
+  HttpAddress http_addr;
+  {
+    std::string why;
+    if (!http.empty() && !ParseHttpAddress(http, &http_addr, &why)) return usage(why);
+  }
 
   // ---- the output is none of the inputs, and a reused folder is asked for ----
   auto refuse = [](const std::string& msg) {
@@ -213,11 +233,37 @@ int RunCaptureCommand(int argc, char** argv) {
   run.duration_s = source.duration;
   run.stop = &g_stop;
   const bool tty = isatty(STDOUT_FILENO) != 0;
-  if (!quiet) {
-    run.refresh_s = tty ? 0.25 : 1.0;
+  // The live page: its snapshot is built here, on the capture thread, and
+  // handed to the server threads (console_server.h); nothing waits for them.
+  ConsoleServer console;
+  CaptureConsoleInfo console_info;
+  console_info.live = run.live;
+  console_info.auto_stop = auto_stop;
+  console_info.output_dir = out_dir;
+  if (!http.empty()) {
+    ConsoleServerOptions so;
+    so.address = http_addr;
+    so.page = ConsolePage();
+    so.stop = &g_stop;
+    if (!console.Start(so, &error)) {
+      std::fprintf(stderr, "vsncal capture: --http %s: %s\n", http.c_str(), error.c_str());
+      return 1;
+    }
+    std::fprintf(stderr, "vsncal capture: live page at %s\n", console.url().c_str());
+  }
+  const double display_s = quiet ? 0.0 : tty ? 0.25 : 1.0;
+  int64_t last_display = 0;
+  if (!quiet || !http.empty() || auto_stop) {
+    run.refresh_s = http.empty() ? (quiet ? 0.25 : display_s) : 0.2;
     run.on_refresh = [&](const CapturePipeline& p) {
+      const Readiness r = p.Assess();
+      if (auto_stop && r.ready) g_stop.store(true);
+      if (!http.empty()) console.Publish(CaptureStateJson(cameras, p.stats(), r, opt, console_info));
+      const int64_t now = LiveClockUs();
+      if (quiet || now - last_display < static_cast<int64_t>(display_s * 1e6) - 1000) return;
+      last_display = now;
       if (tty) {
-        std::printf("\x1b[H\x1b[J%s", RenderProgress(p.stats(), p.Assess(), opt).c_str());
+        std::printf("\x1b[H\x1b[J%s", RenderProgress(p.stats(), r, opt).c_str());
       } else {
         std::printf("%s\n", SummaryLine(p.stats()).c_str());
       }
@@ -238,10 +284,21 @@ int RunCaptureCommand(int argc, char** argv) {
   signal(SIGTERM, SIG_DFL);
   if (!ok) {
     std::fprintf(stderr, "vsncal capture: %s\n", error.c_str());
+    if (!http.empty()) console.Stop();
     return 1;
   }
   const CaptureStats& stats = pipeline.stats();
   const Readiness ready = pipeline.Assess();
+  // The page's last snapshot: what was written and what to run next.
+  auto publish_end = [&](const std::string& message, bool written) {
+    if (http.empty()) return;
+    console_info.finished = true;
+    console_info.end_message = message;
+    if (written && !triangle)
+      console_info.next = "vsncal calibrate " + out_dir + " -o " + out_dir + "/calibration.yaml";
+    console.Publish(CaptureStateJson(cameras, stats, ready, opt, console_info));
+    console.Stop();
+  };
   if (!quiet) std::printf("%s", RenderProgress(stats, ready, opt).c_str());
   std::printf("%s\n", SummaryLine(stats).c_str());
   if (stats.input.messages == 0 && !run.keep_log_path.empty()) {
@@ -256,6 +313,7 @@ int RunCaptureCommand(int argc, char** argv) {
                  static_cast<long long>(stats.input.messages),
                  static_cast<long long>(stats.input.Bad()),
                  stats.input.last_bad.empty() ? "" : ", last: ", stats.input.last_bad.c_str());
+    publish_end("no valid vsn.blob_list_t received: nothing written", false);
     return 1;
   }
 
@@ -281,6 +339,7 @@ int RunCaptureCommand(int argc, char** argv) {
   }
   if (!written) {
     std::fprintf(stderr, "vsncal capture: %s\n", error.c_str());
+    publish_end("not written: " + error, false);
     return 1;
   }
   std::printf("wrote %s: %s capture, %lld frames with blobs, %lld blobs%s%s\n", out_dir.c_str(),
@@ -291,6 +350,9 @@ int RunCaptureCommand(int argc, char** argv) {
     std::printf("not enough to calibrate yet:\n");
     for (const auto& h : ready.hints) std::printf("  %s\n", h.c_str());
   }
+  publish_end("wrote " + out_dir + ": " + std::to_string(stats.frames) + " frames with blobs, " +
+                  std::to_string(stats.blobs) + " blobs",
+              true);
   return 0;
 }
 

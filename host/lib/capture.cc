@@ -131,9 +131,18 @@ void CapturePipeline::Consume() {
       if (idx.empty()) continue;
       ++p.wand_frames;
       seen.push_back(static_cast<int>(c));
+      Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+      int used = 0;
       for (int i : idx)
-        if (i >= 0 && i < static_cast<int>(uv.size()))
+        if (i >= 0 && i < static_cast<int>(uv.size())) {
           ++p.cells[CoverageCell(cameras_[c], uv[i], opt_.grid_cols, opt_.grid_rows)];
+          centre += uv[i];
+          ++used;
+        }
+      if (used > 0) {
+        p.trail.push_back(centre / used);
+        if (p.trail.size() > CameraProgress::kTrailLength) p.trail.pop_front();
+      }
     }
     if (any) ++stats_.frames;
     if (seen.size() >= 2) ++stats_.wand_frames;

@@ -12,6 +12,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <string>
 #include <vector>
@@ -46,6 +47,9 @@ struct CameraProgress {
   int64_t blob_frames = 0;  // ... with at least one blob
   int64_t wand_frames = 0;  // ... with the whole wand (or triangle) identified
   std::vector<int> cells;   // grid_rows x grid_cols, row-major: identified markers per cell
+  std::deque<Eigen::Vector2d> trail;  // the identified wand's centre in its last views (px),
+                                      // oldest first, at most kTrailLength
+  static constexpr size_t kTrailLength = 48;
   double Coverage() const;  // fraction of cells with at least one marker
 };
 
