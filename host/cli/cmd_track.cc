@@ -19,6 +19,7 @@
 
 #include "host/cli/command.h"
 #include "host/cli/stream_args.h"
+#include "host/cli/track_console.h"
 #include "host/cli/track_input.h"
 #include "host/lib/args.h"
 #include "host/lib/calibration_io.h"
@@ -41,7 +42,7 @@ void PrintHelp(FILE* out) {
       "usage: vsncal track --calib calibration.yaml [--lcm-url URL | --log FILE]\n"
       "                    [--publish-url URL | --no-publish] [--csv FILE] [--duration S]\n"
       "                    [--fps F] [--window-ms MS] [--confirm N] [--gate-px PX] [--quiet]\n"
-      "                    [--bodies a.yaml,b.yaml [--bodies-csv FILE]]\n\n"
+      "                    [--bodies a.yaml,b.yaml [--bodies-csv FILE]] [--http [ADDR:]PORT]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) from the edges, validates every message,\n"
       "groups the cameras' frames by hardware trigger, matches blobs across cameras by\n"
       "their epipolar geometry, triangulates every marker seen by >= 2 cameras and keeps\n"
@@ -65,6 +66,9 @@ void PrintHelp(FILE* out) {
       "                     vsn.rigid_body_t on VSN_BODIES\n"
       "  --bodies-csv FILE  also write trigger,t_realtime_us,body,x,y,z,qw,qx,qy,qz,std_pos_mm,\n"
       "                     std_rot_deg,markers (one row per body with a measured pose)\n"
+      "  --http [ADDR:]PORT serve a live page (cameras, markers, bodies, rate, latency); as\n"
+      "                     for capture: PORT alone binds 127.0.0.1, ADDR:PORT needs the\n"
+      "                     token of the URL printed at start\n"
       "  --quiet            no summary line\n");
 }
 
@@ -73,7 +77,7 @@ struct LcmDeleter {
 };
 
 int RunTrackCommand(int argc, char** argv) {
-  std::string calib_path, publish_url, csv_path, bodies_list, bodies_csv_path;
+  std::string calib_path, publish_url, csv_path, bodies_list, bodies_csv_path, http;
   double gate_px = 3;
   int confirm = 3;
   bool quiet = false, have_publish = false, no_publish = false;
@@ -105,6 +109,8 @@ int RunTrackCommand(int argc, char** argv) {
       if (!args.Double(&gate_px, kPos, 100, "0 < PX <= 100")) return kExitUsage;
     } else if (source.Take(&args, &taken)) {
       if (!taken) return kExitUsage;
+    } else if (args.Is("--http")) {
+      if (!args.Value(&http, "PORT or ADDR:PORT")) return kExitUsage;
     } else if (args.Is("--quiet", "-q")) {
       quiet = true;
     } else {
@@ -223,6 +229,14 @@ int RunTrackCommand(int argc, char** argv) {
     stream.SetBodies(bodies, bo);
   }
 
+  TrackConsole console;  // --http: the live page
+  std::vector<std::string> body_names;
+  for (const RigidBody& b : bodies) body_names.push_back(b.name);
+  if (!http.empty() && !console.Start(http, cameras, poses, usable, body_names, live, &error)) {
+    std::fprintf(stderr, "vsncal track: --http %s: %s\n", http.c_str(), error.c_str());
+    return 1;
+  }
+
   std::vector<uint8_t> buf(4096);  // encode buffer (a full message is 1248 bytes)
   int64_t frames = 0, markers = 0, publish_errors = 0;
   markers3d_t msg;
@@ -236,6 +250,7 @@ int RunTrackCommand(int argc, char** argv) {
         publish_errors++;
     }
     if (csv) std::fputs(TrackCsvRows(f, info).c_str(), csv);
+    console.OnFrame(f, info, stream);
   };
   rigid_body_t body_msg;
   stream.on_bodies = [&](const BodyFrame& f, const TrackFrameInfo& info) {
@@ -247,6 +262,7 @@ int RunTrackCommand(int argc, char** argv) {
         publish_errors++;
     }
     if (bodies_csv) std::fputs(BodiesCsvRows(f, bodies, info).c_str(), bodies_csv);
+    console.OnBodies(f, stream);
   };
 
   InputStats input_stats;
@@ -257,6 +273,7 @@ int RunTrackCommand(int argc, char** argv) {
     std::fprintf(stderr, "vsncal track: %s\n", input_error.c_str());
     return 1;
   }
+  console.Finish(stream);
   bool ok = in_result == TrackInputResult::kOk;
   if (!ok) std::fprintf(stderr, "vsncal track: %s\n", input_error.c_str());
 

@@ -171,7 +171,11 @@ int Handle(mg_connection* conn, void* data) {
     }
     if (!ok || last) break;
   }
-  s->clients.fetch_sub(1);
+  {
+    std::lock_guard<std::mutex> lock(s->mu);
+    s->clients.fetch_sub(1);
+  }
+  s->cv.notify_all();  // Stop() waits for the last snapshot to be out
   return 200;
 }
 
@@ -242,6 +246,12 @@ void ConsoleServer::Stop() {
       impl_->stopping = true;
     }
     impl_->cv.notify_all();
+    {
+      // civetweb writes nothing once stopping: the event clients get their
+      // last snapshot first (a stuck one is given up after 2 s).
+      std::unique_lock<std::mutex> lock(impl_->mu);
+      impl_->cv.wait_for(lock, std::chrono::seconds(2), [&] { return impl_->clients.load() == 0; });
+    }
     mg_stop(impl_->ctx);
     impl_->ctx = nullptr;
   }

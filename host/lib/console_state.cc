@@ -8,37 +8,20 @@
 namespace vsn {
 namespace {
 
-// A minimal JSON writer: the caller puts the commas (Key/Sep), values are
-// escaped strings, finite numbers or null.
+// A minimal JSON writer: commas are put by the writer itself (none after
+// an opening bracket or a key); strings are escaped, non-finite numbers null.
 class Json {
  public:
-  Json& Raw(const char* s) {
-    o_ += s;
-    return *this;
-  }
   Json& Key(const char* k) {
     Comma();
-    Str(k);
+    Quote(k);
     o_ += ':';
     first_ = true;  // the value follows without a comma
     return *this;
   }
   Json& Str(const std::string& s) {
     Comma();
-    o_ += '"';
-    for (unsigned char c : s) {
-      if (c == '"' || c == '\\') {
-        o_ += '\\';
-        o_ += static_cast<char>(c);
-      } else if (c < 0x20) {
-        char b[8];
-        std::snprintf(b, sizeof(b), "\\u%04x", c);
-        o_ += b;
-      } else {
-        o_ += static_cast<char>(c);
-      }
-    }
-    o_ += '"';
+    Quote(s);
     first_ = false;
     return *this;
   }
@@ -89,6 +72,22 @@ class Json {
   void Comma() {
     if (!first_) o_ += ',';
     first_ = false;
+  }
+  void Quote(const std::string& s) {
+    o_ += '"';
+    for (unsigned char c : s) {
+      if (c == '"' || c == '\\') {
+        o_ += '\\';
+        o_ += static_cast<char>(c);
+      } else if (c < 0x20) {
+        char b[8];
+        std::snprintf(b, sizeof(b), "\\u%04x", c);
+        o_ += b;
+      } else {
+        o_ += static_cast<char>(c);
+      }
+    }
+    o_ += '"';
   }
   std::string o_;
   bool first_ = true;
