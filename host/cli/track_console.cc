@@ -18,6 +18,7 @@ bool TrackConsole::Start(const std::string& http, const std::vector<Camera>& cam
   if (!server_.Start(so, error)) return false;
   state_ = std::make_unique<TrackConsoleState>(cameras, cam_from_world, usable, body_names, live);
   bodies_ = !body_names.empty();
+  server_.Publish(state_->Json({}, false));  // the cameras, before any frame
   std::fprintf(stderr, "vsncal track: live page at %s\n", server_.url().c_str());
   return true;
 }

@@ -50,6 +50,12 @@ nsx() { ip netns exec "$ns" "$@"; }
 nsx ip link set lo up
 nsx ip addr add "$ADDR/32" dev lo
 nsx ip route add 224.0.0.0/4 dev lo
+# SIGINT, then at most 20 s for the process to end (SIGKILL after).
+interrupt() {
+  kill -INT "$1" 2>/dev/null
+  for _ in $(seq 200); do kill -0 "$1" 2>/dev/null || break; sleep 0.1; done
+  kill -0 "$1" 2>/dev/null && { echo "# $1 ignored SIGINT: killed"; kill -KILL "$1"; }
+}
 code() { nsx curl -s -o /dev/null -w '%{http_code}' "$@"; }
 # The URL a capture printed on stderr (waits for it).
 page_url() {
@@ -62,7 +68,7 @@ page_url() {
 }
 
 # ---- capture A: non-loopback, --auto-stop, the browser ------------------------
-nsx "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
+ip netns exec "$ns" "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
   --lcm-url "$URL" -o "$tmp/a" --quiet --http "$ADDR:8080" --auto-stop \
   --min-frames 60 --min-coverage 0.08 >"$tmp/a.out" 2>"$tmp/a.err" &
 a_pid=$!
@@ -81,7 +87,7 @@ for _ in $(seq 100); do [ "$(code "$base/?token=$token")" = 200 ] && break; slee
 [ "$(code "$base/?token=${token%?}x")" = 403 ] && ok "a wrong token is 403" || notok "a wrong token"
 [ "$(code "$base/?token=$token")" = 200 ] && ok "with the token the page is 200" || notok "page with token"
 [ "$(code "$base/state?token=$token")" = 200 ] && ok "with the token /state is 200" || notok "/state with token"
-nsx curl -s -N --max-time 30 "$base/events?token=$token" >"$tmp/events.txt" 2>/dev/null &
+ip netns exec "$ns" curl -s -N --max-time 30 "$base/events?token=$token" >"$tmp/events.txt" 2>/dev/null &
 pids+=($!)
 
 if [ -z "$CHROMIUM" ]; then
@@ -130,7 +136,7 @@ fi
 for _ in $(seq 100); do kill -0 "$a_pid" 2>/dev/null || break; sleep 0.1; done
 if kill -0 "$a_pid" 2>/dev/null; then
   notok "--auto-stop: capture still running after READY"
-  kill -INT "$a_pid"
+  interrupt "$a_pid"
 fi
 wait "$a_pid"
 rc=$?
@@ -152,7 +158,7 @@ assert all(len(c["trail"]) > 0 for c in s["cameras"]), "a camera without a trail
   notok "last event: $(tail -1 "$tmp/last.err") ($(grep -c '^data: ' "$tmp/events.txt") events)"
 
 # ---- capture B: loopback; reading needs no token, stopping does ----------------
-nsx "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
+ip netns exec "$ns" "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
   --lcm-url "$URL" -o "$tmp/b" --quiet --http 8081 >"$tmp/b.out" 2>"$tmp/b.err" &
 b_pid=$!
 pids+=("$b_pid")
@@ -174,7 +180,7 @@ kill -0 "$b_pid" 2>/dev/null && ok "capture B still running after the refused st
 for _ in $(seq 100); do kill -0 "$b_pid" 2>/dev/null || break; sleep 0.1; done
 if kill -0 "$b_pid" 2>/dev/null; then
   notok "capture B did not stop on POST /stop"
-  kill -INT "$b_pid"
+  interrupt "$b_pid"
   wait "$b_pid"
 else
   wait "$b_pid"
