@@ -95,12 +95,15 @@ std::string RequestToken(mg_connection* conn) {
 
 int Reply(mg_connection* conn, int status, const char* reason, const char* type,
           const std::string& body, const char* extra_headers = "") {
-  mg_printf(conn,
-            "HTTP/1.1 %d %s\r\nContent-Type: %s\r\nContent-Length: %zu\r\n"
-            "Cache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n%s"
-            "Connection: close\r\n\r\n",
-            status, reason, type, body.size(), extra_headers);
-  mg_write(conn, body.data(), body.size());
+  // Written whole with mg_write: civetweb's mg_printf formats on its worker
+  // threads' small stacks (too small under ASan).
+  std::string r = "HTTP/1.1 " + std::to_string(status) + " " + reason +
+                  "\r\nContent-Type: " + type +
+                  "\r\nContent-Length: " + std::to_string(body.size()) +
+                  "\r\nCache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n" +
+                  extra_headers + "Connection: close\r\n\r\n";
+  if (mg_get_request_info(conn)->request_method != std::string("HEAD")) r += body;
+  mg_write(conn, r.data(), r.size());
   return status;
 }
 
@@ -144,9 +147,10 @@ int Handle(mg_connection* conn, void* data) {
 
   // Server-Sent Events: the newest snapshot whenever there is a new one, a
   // comment every 2 s otherwise (a dead client fails the write and ends).
-  mg_printf(conn,
-            "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n"
-            "X-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n");
+  static const char kEventHeaders[] =
+      "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n"
+      "X-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n";
+  mg_write(conn, kEventHeaders, sizeof(kEventHeaders) - 1);
   s->clients.fetch_add(1);
   uint64_t sent = UINT64_MAX;
   for (;;) {
