@@ -4,7 +4,8 @@
 #   1. capture throughput: `vsncal capture --log` of a simulated paper8 wand log
 #      (30000 frames x 8 cameras) as fast as it goes, without --http, with
 #      --http and no client, and with 5 Server-Sent-Events clients (curl -N)
-#      connected; frames per second of wall time, best of 2 runs each.
+#      connected; frames per second of wall time from the start to the end of the
+#      input (the summary line), best of 3 interleaved runs.
 #   2. tracking latency: `vsncal track --bodies --http` on a live replay
 #      (lcm-logplayer, real time, 100 Hz x 8 cameras) inside a network
 #      namespace this bench makes and deletes; the host latency (last message
@@ -34,7 +35,9 @@ capture_fps() {
   [ "$clients" -ge 0 ] && flags=(--http 0)
   rm -rf "$T/out" "$T/cap.err"
   t0=$(date +%s.%N)
-  "$BIN/vsncal" capture --cameras "$T/sim/cameras" --wand "$T/sim/wand.yaml" --log "$T/wand.lcmlog" \
+  # Line-buffered stdout: the summary line marks the end of the input (the
+  # dataset write and the server's stop, up to 2 s in civetweb, come after).
+  stdbuf -oL "$BIN/vsncal" capture --cameras "$T/sim/cameras" --wand "$T/sim/wand.yaml" --log "$T/wand.lcmlog" \
     -o "$T/out" --quiet "${flags[@]}" >"$T/cap.out" 2>"$T/cap.err" &
   local cap=$!
   if [ "$clients" -gt 0 ]; then
@@ -48,8 +51,9 @@ capture_fps() {
       pids+=($!)
     done
   fi
-  wait "$cap"
+  for _ in $(seq 12000); do grep -q '^frames ' "$T/cap.out" && break; sleep 0.005; done
   t1=$(date +%s.%N)
+  wait "$cap"
   local frames
   frames=$(sed -n 's/^frames \([0-9]*\) .*/\1/p' "$T/cap.out")
   if [ "$clients" -gt 0 ]; then
@@ -60,16 +64,14 @@ capture_fps() {
   fi
   echo "$frames $t0 $t1" | awk '{ printf "%.0f", $1 / ($3 - $2) }'
 }
-best_fps() {
-  local a b
-  a=$(capture_fps "$1")
-  b=$(capture_fps "$1")
-  [ "$a" -gt "$b" ] && echo "$a" || echo "$b"
-}
-cap_off=$(best_fps -1)
-cap_0=$(best_fps 0)
-cap_5=$(best_fps 5)
-printf 'capture throughput (%d frames x 8 cameras from a log, best of 2):\n' "$FRAMES"
+# Interleaved rounds (the machine's load drifts), the best of each.
+cap_off=0 cap_0=0 cap_5=0
+for _ in 1 2 3; do
+  v=$(capture_fps -1); [ "$v" -gt "$cap_off" ] && cap_off=$v
+  v=$(capture_fps 0); [ "$v" -gt "$cap_0" ] && cap_0=$v
+  v=$(capture_fps 5); [ "$v" -gt "$cap_5" ] && cap_5=$v
+done
+printf 'capture throughput (%d frames x 8 cameras from a log, best of 3 interleaved runs):\n' "$FRAMES"
 printf '  without --http           %8d frames/s\n' "$cap_off"
 printf '  --http, no client        %8d frames/s\n' "$cap_0"
 printf '  --http, 5 SSE clients    %8d frames/s  (%.1f %% of without)\n' "$cap_5" \
