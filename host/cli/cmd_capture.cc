@@ -258,7 +258,8 @@ int RunCaptureCommand(int argc, char** argv) {
     run.on_refresh = [&](const CapturePipeline& p) {
       const Readiness r = p.Assess();
       if (auto_stop && r.ready) g_stop.store(true);
-      if (!http.empty()) console.Publish(CaptureStateJson(cameras, p.stats(), r, opt, console_info));
+      if (!http.empty())
+        console.Publish(CaptureStateJson(cameras, p.stats(), r, opt, console_info));
       const int64_t now = LiveClockUs();
       if (quiet || now - last_display < static_cast<int64_t>(display_s * 1e6) - 1000) return;
       last_display = now;

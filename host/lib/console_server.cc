@@ -85,8 +85,8 @@ std::string RequestToken(mg_connection* conn) {
   const mg_request_info* ri = mg_get_request_info(conn);
   if (ri->query_string) {
     char buf[128];
-    const int n = mg_get_var(ri->query_string, std::strlen(ri->query_string), "token", buf,
-                             sizeof(buf));
+    const int n =
+        mg_get_var(ri->query_string, std::strlen(ri->query_string), "token", buf, sizeof(buf));
     if (n > 0) return std::string(buf, static_cast<size_t>(n));
   }
   const char* h = mg_get_header(conn, "X-Vsn-Token");
@@ -207,15 +207,9 @@ bool ConsoleServer::Start(const ConsoleServerOptions& options, std::string* erro
   impl_->library = true;
   const std::string listen = options.address.host + ":" + std::to_string(options.address.port);
   const std::string threads = std::to_string(options.threads < 2 ? 2 : options.threads);
-  const char* opts[] = {"listening_ports",
-                        listen.c_str(),
-                        "num_threads",
-                        threads.c_str(),
-                        "request_timeout_ms",
-                        "10000",
-                        "enable_keep_alive",
-                        "no",
-                        nullptr};
+  const char* opts[] = {
+      "listening_ports", listen.c_str(),      "num_threads", threads.c_str(), "request_timeout_ms",
+      "10000",           "enable_keep_alive", "no",          nullptr};
   mg_callbacks cb{};
   cb.log_message = &QuietLog;
   impl_->ctx = mg_start(&cb, impl_.get(), opts);

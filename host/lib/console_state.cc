@@ -315,9 +315,7 @@ std::string TrackConsoleState::Json(const std::vector<CameraSyncState>& sync, bo
     j.Key("name").Str(b.body >= 0 && b.body < static_cast<int>(body_names_.size())
                           ? body_names_[b.body]
                           : std::to_string(b.body));
-    j.Key("state").Str(b.measured                  ? "measured"
-                       : (b.flags & kBodyCoasting) ? "coasting"
-                                                   : "lost");
+    j.Key("state").Str(b.measured ? "measured" : (b.flags & kBodyCoasting) ? "coasting" : "lost");
     j.Key("ambiguous").Bool((b.flags & kBodyAmbiguous) != 0);
     const Eigen::Vector3d& t = b.world_from_body.translation;
     j.Key("p").Open('[').Num(t.x(), "%.4f").Num(t.y(), "%.4f").Num(t.z(), "%.4f").Close(']');
