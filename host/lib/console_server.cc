@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <civetweb.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -144,6 +145,9 @@ int Handle(mg_connection* conn, void* data) {
     return Reply(conn, 200, "OK", "application/json", *snap);
   }
   if (path != "/events") return Reply(conn, 404, "Not Found", "text/plain", "404\n");
+  // Each event client holds a worker thread: two are kept for the rest.
+  if (s->clients.load() >= s->opt.threads - 2)
+    return Reply(conn, 503, "Service Unavailable", "text/plain", "503: too many event clients\n");
 
   // Server-Sent Events: the newest snapshot whenever there is a new one, a
   // comment every 2 s otherwise (a dead client fails the write and ends).
@@ -206,7 +210,8 @@ bool ConsoleServer::Start(const ConsoleServerOptions& options, std::string* erro
   mg_init_library(0);
   impl_->library = true;
   const std::string listen = options.address.host + ":" + std::to_string(options.address.port);
-  const std::string threads = std::to_string(options.threads < 2 ? 2 : options.threads);
+  impl_->opt.threads = std::max(4, options.threads);
+  const std::string threads = std::to_string(impl_->opt.threads);
   const char* opts[] = {
       "listening_ports", listen.c_str(),      "num_threads", threads.c_str(), "request_timeout_ms",
       "10000",           "enable_keep_alive", "no",          nullptr};

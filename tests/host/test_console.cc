@@ -158,6 +158,28 @@ void test_stalled_client_does_not_hold_publish(void**) {
   s.Stop();
 }
 
+void test_event_clients_bounded(void**) {
+  ConsoleServer s;
+  ConsoleServerOptions o;
+  o.threads = 4;  // two event clients, two workers kept for the rest
+  std::string e;
+  assert_true(vsn::ParseHttpAddress("0", &o.address, &e));
+  assert_true(s.Start(o, &e));
+  const int port = PortOf(s.url());
+  const std::string req = "GET /events HTTP/1.1\r\nHost: x\r\n\r\n";
+  int fds[2];
+  for (int& fd : fds) {
+    fd = Connect(port);
+    assert_int_equal(write(fd, req.data(), req.size()), static_cast<ssize_t>(req.size()));
+  }
+  for (int i = 0; i < 200 && s.event_clients() < 2; ++i) usleep(10000);
+  assert_int_equal(s.event_clients(), 2);
+  assert_int_equal(Status(Request(port, "GET /events HTTP/1.1")), 503);
+  assert_int_equal(Status(Request(port, "GET /state HTTP/1.1")), 200);
+  for (int fd : fds) close(fd);
+  s.Stop();
+}
+
 }  // namespace
 
 int main() {
@@ -165,6 +187,7 @@ int main() {
       cmocka_unit_test(test_parse_address),
       cmocka_unit_test(test_serves_snapshot_and_token_rules),
       cmocka_unit_test(test_stalled_client_does_not_hold_publish),
+      cmocka_unit_test(test_event_clients_bounded),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
