@@ -130,7 +130,7 @@ check("every request is the server's own (%d)" % len(r["requests"]), r["requests
       str(foreign or r["requests"]))
 EOF
   cat "$tmp/checks.txt"
-  grep -q '^not ok' "$tmp/checks.txt" && { fail=1; sed 's/^/# /' "$tmp/browser.err" | tail -5; }
+  grep -qE '^not ok|Traceback|Error' "$tmp/checks.txt" && { fail=1; sed 's/^/# /' "$tmp/browser.err" | tail -5; }
 fi
 
 for _ in $(seq 100); do kill -0 "$a_pid" 2>/dev/null || break; sleep 0.1; done
