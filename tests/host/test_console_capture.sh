@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The live page of `vsncal capture --http` in headless Chromium, inside a
 # network namespace this test makes and deletes (no traffic leaves it):
-# lcm-logplayer replays a simulated paper8 wand log in real time over UDP
+# lcm-logplayer replays a simulated paper8 wand log at half speed over UDP
 # multicast, capture (--auto-stop) serves the page on 10.200.0.1 (an extra
 # address of the namespace's lo, so not loopback: the token is required).
 # Checked: 403 without the token, 200 with it; in the browser the coverage
@@ -70,7 +70,7 @@ page_url() {
 # ---- capture A: non-loopback, --auto-stop, the browser ------------------------
 ip netns exec "$ns" "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
   --lcm-url "$URL" -o "$tmp/a" --quiet --http "$ADDR:8080" --auto-stop \
-  --min-frames 60 --min-coverage 0.08 >"$tmp/a.out" 2>"$tmp/a.err" &
+  --min-frames 60 --min-coverage 0.08 --window-ms 1000 >"$tmp/a.out" 2>"$tmp/a.err" &
 a_pid=$!
 pids+=("$a_pid")
 url=$(page_url "$tmp/a.err") || url=
@@ -95,7 +95,7 @@ if [ -z "$CHROMIUM" ]; then
 else
   # The log plays once the page is up (Chromium may take seconds to start).
   (for _ in $(seq 300); do [ -e "$tmp/page.up" ] && break; sleep 0.1; done
-   sleep 0.5; nsx lcm-logplayer -l "$URL" "$tmp/wand.lcmlog" >"$tmp/play.out" 2>&1) &
+   sleep 0.5; nsx lcm-logplayer -s 0.5 -l "$URL" "$tmp/wand.lcmlog" >"$tmp/play.out" 2>&1) &
   play_pid=$!
   pids+=("$play_pid")
   # Every 0.25 s: cam 0's covered cells, the verdict, the hints; done once the
