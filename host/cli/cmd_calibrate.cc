@@ -216,7 +216,9 @@ int RunCalibrate(int argc, char** argv) {
       return 1;
     }
     CaptureStats stats;
-    if (!DatasetFromLog(log_path, cameras, wand, &ds, &stats, &err)) {
+    CaptureOptions capture_opt;
+    capture_opt.unsynchronized = unsynchronized;  // the log's frames kept per camera, with t
+    if (!DatasetFromLog(log_path, cameras, wand, capture_opt, &ds, &stats, &err)) {
       std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
       return 1;
     }

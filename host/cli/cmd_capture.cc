@@ -39,7 +39,8 @@ void PrintHelp(FILE* out) {
       "                      -o DATASET_DIR [--keep-log FILE] [--duration S] [--quiet]\n"
       "                      [--triangle triangle.yaml] [--fps F] [--window-ms MS]\n"
       "                      [--min-frames N] [--min-coverage F] [--min-pair-frames N]\n"
-      "                      [--sync-clock receive|board] [--http [ADDR:]PORT] [--auto-stop]\n\n"
+      "                      [--sync-clock receive|board] [--unsynchronized]\n"
+      "                      [--http [ADDR:]PORT] [--auto-stop]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) and vsn.edge_status_t (VSN_STATUS_<id>)\n"
       "from the edges, validates every message (bad ones are counted and skipped), groups\n"
       "the cameras' frames by hardware trigger and writes a dataset folder (cameras/,\n"
@@ -72,6 +73,12 @@ void PrintHelp(FILE* out) {
       "                       board clocks may differ by any amount, latency differences\n"
       "                       must stay below half a frame period) or by the boards'\n"
       "                       realtime clocks (board: boards synchronized by PTP/NTP)\n"
+      "  --unsynchronized     free-running cameras (no trigger): no grouping; each camera's\n"
+      "                       frames with its own counter and board time, blobs.csv\n"
+      "                       frame,camera,u,v,t (t: seconds of the board's realtime clock\n"
+      "                       from the capture's first message) for calibrate\n"
+      "                       --unsynchronized; pair counts: frames within half a period\n"
+      "                       on the boards' clocks\n"
       "  --http [ADDR:]PORT   serve a live page (coverage, trails, vision graph, what is\n"
       "                       missing, Stop): PORT alone binds 127.0.0.1; ADDR:PORT binds\n"
       "                       ADDR, and every request then needs the token of the URL\n"
@@ -85,6 +92,7 @@ int RunCaptureCommand(int argc, char** argv) {
   std::string cameras_dir, wand_path, out_dir, keep_log, triangle_path;
   double min_frames = 200, min_pair = 30, min_cov = 0.3;
   bool quiet = false, board_clock = false, force = false, auto_stop = false;
+  bool unsynchronized = false;
   std::string http;
   ArgParser args("vsncal capture", argc, argv);
   auto usage = [&](const std::string& msg) { return args.Usage(msg); };
@@ -112,6 +120,8 @@ int RunCaptureCommand(int argc, char** argv) {
       if (!args.Value(&v, "receive or board")) return kExitUsage;
       if (v != "receive" && v != "board") return usage("--sync-clock needs receive or board");
       board_clock = v == "board";
+    } else if (args.Is("--unsynchronized")) {
+      unsynchronized = true;
     } else if (args.Is("--min-coverage")) {
       if (!args.Double(&min_cov, 0, 1, "0..1")) return kExitUsage;
     } else if (args.Is("--min-pair-frames")) {
@@ -139,6 +149,10 @@ int RunCaptureCommand(int argc, char** argv) {
   if (wand_path.empty() && triangle && FileExists(out_dir + "/wand.yaml"))
     wand_path = out_dir + "/wand.yaml";
   if (wand_path.empty() && !triangle) return usage("--wand is required");
+  if (unsynchronized && triangle)
+    return usage("--unsynchronized is for the wand: capture the (static) triangle without it");
+  if (unsynchronized && board_clock)
+    return usage("--unsynchronized groups no frames: --sync-clock does not apply");
   HttpAddress http_addr;
   {
     std::string why;
@@ -219,6 +233,7 @@ int RunCaptureCommand(int argc, char** argv) {
   opt.min_pair_frames = static_cast<int>(min_pair);
   opt.min_coverage = min_cov;
   opt.sync.anchor_clock = board_clock ? AnchorClock::kBoard : AnchorClock::kReceive;
+  opt.unsynchronized = unsynchronized;
 
   CaptureRun run;
   run.live = source.log_path.empty();

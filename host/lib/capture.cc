@@ -74,27 +74,75 @@ CapturePipeline::CapturePipeline(const std::vector<Camera>& cameras, const WandS
   stats_.progress.resize(static_cast<size_t>(m));
   for (auto& p : stats_.progress) p.cells.assign(opt_.grid_cols * opt_.grid_rows, 0);
   stats_.pair_frames = Eigen::MatrixXi::Zero(m, m);
+  free_.resize(static_cast<size_t>(m));
+  stats_.free_running = opt_.unsynchronized;
 }
 
 void CapturePipeline::OnFrame(const CameraFrame& frame) {
+  if (opt_.unsynchronized) {
+    OnFreeRunningFrame(frame);
+    return;
+  }
   sync_.Add(frame, &ready_);
   Consume();
 }
 
 void CapturePipeline::Advance(int64_t now_us) {
+  if (opt_.unsynchronized) return;
   sync_.Advance(now_us, &ready_);
   Consume();
 }
 
 void CapturePipeline::Finish() {
-  sync_.Flush(&ready_);
-  Consume();
+  if (!opt_.unsynchronized) {
+    sync_.Flush(&ready_);
+    Consume();
+  }
   UpdateClocks();
 }
 
 void CapturePipeline::UpdateClocks() {
   stats_.sync = sync_.stats();
   stats_.cameras = sync_.Cameras();
+  if (!opt_.unsynchronized) return;
+  // Free-running: no trigger to anchor to; messages and repeats per camera.
+  for (size_t c = 0; c < stats_.cameras.size() && c < free_.size(); ++c) {
+    stats_.cameras[c].messages = free_[c].messages;
+    stats_.cameras[c].duplicates = free_[c].repeats;
+    stats_.cameras[c].dropped = free_[c].dropped;
+  }
+}
+
+bool CapturePipeline::ViewProgress(int c, const std::vector<Eigen::Vector2d>& uv) {
+  CameraProgress& p = stats_.progress[c];
+  ++p.frames;
+  if (uv.empty()) return false;
+  ++p.blob_frames;
+  stats_.blobs += static_cast<int64_t>(uv.size());
+  // Is the whole wand (triangle) in this view?
+  std::vector<int> idx;
+  if (opt_.triangle) {
+    std::array<int, 4> t;
+    if (IdentifyTriangleInView(cameras_[c], uv, opt_.triangle_spec, opt_.wand_id, &t))
+      idx.assign(t.begin(), t.end());
+  } else {
+    idx = WandMarkersInView(cameras_[c], uv, wand_, opt_.wand_id);
+  }
+  if (idx.empty()) return false;
+  ++p.wand_frames;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  int used = 0;
+  for (int i : idx)
+    if (i >= 0 && i < static_cast<int>(uv.size())) {
+      ++p.cells[CoverageCell(cameras_[c], uv[i], opt_.grid_cols, opt_.grid_rows)];
+      centre += uv[i];
+      ++used;
+    }
+  if (used > 0) {
+    p.trail.push_back(centre / used);
+    if (p.trail.size() > CameraProgress::kTrailLength) p.trail.pop_front();
+  }
+  return true;
 }
 
 void CapturePipeline::Consume() {
@@ -105,12 +153,8 @@ void CapturePipeline::Consume() {
     bool any = false;
     for (size_t c = 0; c < f.present.size(); ++c) {
       if (!f.present[c]) continue;
-      CameraProgress& p = stats_.progress[c];
-      ++p.frames;
       const auto& uv = f.uv[c];
-      if (uv.empty()) continue;
-      ++p.blob_frames;
-      any = true;
+      any = any || !uv.empty();
       for (const auto& x : uv) {
         BlobObservation b;
         b.frame = f.trigger;
@@ -118,31 +162,7 @@ void CapturePipeline::Consume() {
         b.uv = x;
         blobs_.push_back(b);
       }
-      stats_.blobs += static_cast<int64_t>(uv.size());
-      // Progress: is the whole wand (triangle) in this view?
-      std::vector<int> idx;
-      if (opt_.triangle) {
-        std::array<int, 4> t;
-        if (IdentifyTriangleInView(cameras_[c], uv, opt_.triangle_spec, opt_.wand_id, &t))
-          idx.assign(t.begin(), t.end());
-      } else {
-        idx = WandMarkersInView(cameras_[c], uv, wand_, opt_.wand_id);
-      }
-      if (idx.empty()) continue;
-      ++p.wand_frames;
-      seen.push_back(static_cast<int>(c));
-      Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-      int used = 0;
-      for (int i : idx)
-        if (i >= 0 && i < static_cast<int>(uv.size())) {
-          ++p.cells[CoverageCell(cameras_[c], uv[i], opt_.grid_cols, opt_.grid_rows)];
-          centre += uv[i];
-          ++used;
-        }
-      if (used > 0) {
-        p.trail.push_back(centre / used);
-        if (p.trail.size() > CameraProgress::kTrailLength) p.trail.pop_front();
-      }
+      if (ViewProgress(static_cast<int>(c), uv)) seen.push_back(static_cast<int>(c));
     }
     if (any) ++stats_.frames;
     if (seen.size() >= 2) ++stats_.wand_frames;
@@ -154,6 +174,62 @@ void CapturePipeline::Consume() {
   }
   ready_.clear();
   stats_.sync = sync_.stats();
+}
+
+void CapturePipeline::OnFreeRunningFrame(const CameraFrame& frame) {
+  const int c = frame.camera;
+  if (c < 0 || c >= static_cast<int>(free_.size())) return;
+  FreeCamera& k = free_[c];
+  if (!have_origin_) {
+    t_origin_us_ = frame.t_realtime_us;
+    have_origin_ = true;
+  }
+  // A repeated or older sequence, or a board clock that did not advance
+  // (a step back of its realtime clock): blobs.csv's t must increase with
+  // the camera's frame.
+  if (k.started && (frame.sequence <= k.last_seq || frame.t_realtime_us <= k.last_t_us)) {
+    ++k.repeats;
+    return;
+  }
+  if (!k.started) {
+    k.started = true;
+    k.seq0 = frame.sequence;
+    k.t0_us = frame.t_realtime_us;
+  } else {
+    k.period_s = 1e-6 * static_cast<double>(frame.t_realtime_us - k.t0_us) /
+                 static_cast<double>(frame.sequence - k.seq0);
+  }
+  k.last_seq = frame.sequence;
+  k.last_t_us = frame.t_realtime_us;
+  ++k.messages;
+  k.dropped += frame.frames_dropped;
+  const double t = 1e-6 * static_cast<double>(frame.t_realtime_us - t_origin_us_);
+  for (const auto& x : frame.uv) {
+    BlobObservation b;
+    b.frame = frame.sequence - k.seq0;
+    b.camera = c;
+    b.uv = x;
+    b.t = t;
+    blobs_.push_back(b);
+  }
+  if (!frame.uv.empty()) ++stats_.frames;
+  if (!ViewProgress(c, frame.uv)) return;
+  // Common wand frames of a pair: the other camera saw the whole wand within
+  // half a frame period on the boards' clocks (right when they agree to a
+  // frame, e.g. NTP or PTP; calibrate --unsynchronized finds the offsets
+  // either way).
+  bool any = false;
+  for (int d = 0; d < static_cast<int>(free_.size()); ++d) {
+    if (d == c || !free_[d].started) continue;
+    const double half = 0.5 * std::max(k.period_s, free_[d].period_s);
+    if (half > 0 && std::abs(free_[d].last_wand_t - t) <= half) {
+      ++stats_.pair_frames(c, d);
+      ++stats_.pair_frames(d, c);
+      any = true;
+    }
+  }
+  if (any) ++stats_.wand_frames;
+  k.last_wand_t = t;
 }
 
 Readiness CapturePipeline::Assess() const {
@@ -270,8 +346,9 @@ Readiness CapturePipeline::Assess() const {
 void CapturePipeline::BuildDataset(Dataset* out) const {
   out->cameras = cameras_;
   out->wand = wand_;
+  out->has_time = opt_.unsynchronized;
   int64_t first = 0;
-  if (!blobs_.empty()) {
+  if (!blobs_.empty() && !opt_.unsynchronized) {  // (free-running: each camera's own counter)
     first = blobs_[0].frame;
     for (const auto& b : blobs_) first = std::min(first, b.frame);
   }
@@ -405,10 +482,14 @@ std::string SummaryLine(const CaptureStats& s) {
     late += c.late;
   }
   const std::string damage = LogDamageText(s.input);
-  return Fmt("frames %lld (complete %lld), wand frames %lld, blobs %lld; messages %lld, bad %lld, "
+  const std::string frames =
+      s.free_running
+          ? Fmt("camera-frames with blobs %lld (free-running)", static_cast<long long>(s.frames))
+          : Fmt("frames %lld (complete %lld)", static_cast<long long>(s.sync.frames),
+                static_cast<long long>(s.sync.complete_frames));
+  return Fmt("%s, wand frames %lld, blobs %lld; messages %lld, bad %lld, "
              "dropped %lld, duplicates %lld, late %lld%s%s",
-             static_cast<long long>(s.sync.frames), static_cast<long long>(s.sync.complete_frames),
-             static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),
+             frames.c_str(), static_cast<long long>(s.wand_frames), static_cast<long long>(s.blobs),
              static_cast<long long>(s.input.messages), static_cast<long long>(s.input.Bad()),
              static_cast<long long>(dropped), static_cast<long long>(dup),
              static_cast<long long>(late), damage.empty() ? "" : "; ", damage.c_str()) +

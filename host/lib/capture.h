@@ -40,6 +40,12 @@ struct CaptureOptions {
   double min_coverage = 0.3;
   int min_triangle_frames = 10;  // triangle mode: a camera that identified it this often is done
   int min_pair_frames = 30;      // common wand frames that make a pair an edge of the vision graph
+  // Free-running cameras (issue 22): no grouping by trigger; every camera's
+  // frames kept with its own counter (from its first message) and board time
+  // (t_realtime_us, seconds from the first message of the capture), written
+  // as blobs.csv's t column. Pairs count frames within half a period on the
+  // boards' clocks.
+  bool unsynchronized = false;
 };
 
 struct CameraProgress {
@@ -63,6 +69,7 @@ struct CaptureStats {
   int64_t frames = 0;           // synchronized frames kept
   int64_t blobs = 0;            // blob rows kept
   int64_t wand_frames = 0;      // frames where at least two cameras saw the whole wand
+  bool free_running = false;    // CaptureOptions::unsynchronized: frames counts camera-frames
 };
 
 // The cell (row-major, grid_cols x grid_rows) of the coverage grid that pixel
@@ -103,6 +110,19 @@ class CapturePipeline {
 
  private:
   void Consume();
+  void OnFreeRunningFrame(const CameraFrame& frame);
+  // Progress of camera c's view: counts, coverage, trail; true when the
+  // whole wand (triangle) is in it.
+  bool ViewProgress(int c, const std::vector<Eigen::Vector2d>& uv);
+
+  struct FreeCamera {  // free-running mode, per camera
+    bool started = false;
+    int64_t seq0 = 0, last_seq = 0;    // first and last sequence kept
+    int64_t t0_us = 0, last_t_us = 0;  // their board times
+    double period_s = 0;               // mean frame period of its board clock so far
+    double last_wand_t = -1e300;       // its last view with the whole wand (s, capture time)
+    int64_t messages = 0, repeats = 0, dropped = 0;
+  };
 
   std::vector<Camera> cameras_;
   WandSpec wand_;
@@ -110,7 +130,10 @@ class CapturePipeline {
   FrameSync sync_;
   CaptureStats stats_;
   std::vector<SyncedFrame> ready_;
-  std::vector<BlobObservation> blobs_;  // frame = raw trigger index
+  std::vector<BlobObservation> blobs_;  // frame = raw trigger index (free-running: own counter)
+  std::vector<FreeCamera> free_;
+  int64_t t_origin_us_ = 0;  // free-running: board time of the capture's first message
+  bool have_origin_ = false;
 };
 
 struct CaptureRun {

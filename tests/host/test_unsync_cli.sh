@@ -87,6 +87,80 @@ read -r nsig dstd <<<"$(echo "$out" | grep -v '^#')"
 check "offsets within 3.5 bounds of the truth (worst ${nsig:-?})" "awk 'BEGIN{exit !(${nsig:-99} < 3.5)}'"
 check "reported stds within 20 % of the bound (worst ${dstd:-?})" "awk 'BEGIN{exit !(${dstd:-99} < 0.2)}'"
 
+# ---- capture --unsynchronized: from a log, and live in a network namespace ----
+# The captured blobs.csv against the simulator's: rows matched by (camera,
+# frame) with u, v equal and t shifted by one constant (the capture counts
+# t from its first message); prints the matched fraction and the spread.
+cat >"$T/rows.py" <<'PYEOF'
+import sys
+def rows(path):
+    out = {}
+    lines = open(path).read().splitlines()
+    assert lines[0] == "frame,camera,u,v,t", lines[0]
+    for line in lines[1:]:
+        f, c, u, v, t = line.split(",")
+        out.setdefault((int(c), int(f)), []).append((float(u), float(v), float(t)))
+    return out
+sim, cap = rows(sys.argv[1]), rows(sys.argv[2])
+shift, spread, matched, total = None, 0.0, 0, sum(len(r) for r in sim.values())
+for key, rs in cap.items():
+    if key not in sim:
+        continue
+    for (u, v, t), (su, sv, st) in zip(rs, sim[key]):
+        if abs(u - su) > 1e-3 or abs(v - sv) > 1e-3:
+            continue
+        d = t - st
+        shift = d if shift is None else shift
+        spread = max(spread, abs(d - shift))
+        matched += 1
+print("%.4f %.2e" % (matched / max(total, 1), spread))
+PYEOF
+"$BIN/vsnsim" --preset "$SPEC" --seed 7 --log "$T/free.lcmlog" --quiet >/dev/null 2>&1
+"$BIN/vsncal" capture --cameras "$T/ds/cameras" --wand "$T/ds/wand.yaml" --log "$T/free.lcmlog" \
+  --unsynchronized -o "$T/cap" --quiet >"$T/cap.txt" 2>&1
+rc=$?
+check "capture --log --unsynchronized exits 0" "[ $rc -eq 0 ]"
+read -r frac spread <<<"$(python3 "$T/rows.py" "$T/ds/blobs.csv" "$T/cap/blobs.csv" 2>&1)"
+echo "# from the log: ${frac:-?} of the simulator's rows, t spread ${spread:-?} s"
+check "every row of the log, each camera's own frame and board time" \
+  "awk 'BEGIN{exit !(${frac:-0} == 1 && ${spread:-1} < 2e-6)}'"
+"$BIN/vsncal" calibrate "$T/cap" --unsynchronized -o "$T/cap.yaml" --quiet >/dev/null 2>&1
+out=$(python3 "$T/cmp.py" "$T/ds" "$T/cap.yaml" "$T/crb.txt")
+read -r nsig dstd <<<"$(echo "$out" | grep -v '^#')"
+check "the captured dataset calibrates as well (offsets within 3.5 bounds: ${nsig:-?})" \
+  "awk 'BEGIN{exit !(${nsig:-99} < 3.5)}'"
+"$BIN/vsncal" capture --cameras "$T/ds/cameras" --wand "$T/ds/wand.yaml" --log "$T/free.lcmlog" \
+  --unsynchronized --triangle "$T/ds/triangle.yaml" -o "$T/cap2" >"$T/e0.txt" 2>&1
+rc=$?
+check "capture --unsynchronized --triangle: usage error (exit 2)" "[ $rc -eq 2 ]"
+
+ns=vsnunsync$$
+if ip netns add "$ns" 2>/dev/null; then
+  trap 'ip netns del "$ns" 2>/dev/null; rm -rf "$T"' EXIT
+  ip netns exec "$ns" ip link set lo up
+  ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
+  URL="udpm://239.255.76.67:7667?ttl=0"
+  ip netns exec "$ns" "$BIN/vsncal" capture --cameras "$T/ds/cameras" --wand "$T/ds/wand.yaml" \
+    --lcm-url "$URL" --unsynchronized -o "$T/live" --quiet >"$T/live.txt" 2>&1 &
+  cap_pid=$!
+  for _ in $(seq 200); do [ -e "$T/live/capture.lcmlog.partial" ] && break; sleep 0.05; done
+  sleep 0.5
+  ip netns exec "$ns" "$BIN/vsnsim" --preset "$SPEC" --seed 7 --publish "$URL" --rate 50 --quiet \
+    >/dev/null 2>"$T/pub.err"
+  sleep 1
+  kill -INT "$cap_pid"
+  wait "$cap_pid"
+  rc=$?
+  check "live capture --unsynchronized stops cleanly" "[ $rc -eq 0 ]"
+  read -r frac spread <<<"$(python3 "$T/rows.py" "$T/ds/blobs.csv" "$T/live/blobs.csv" 2>&1)"
+  echo "# live (free-running edges at half speed): ${frac:-?} of the rows, t spread ${spread:-?} s"
+  check "live: at least 98 % of the rows, t one constant from the boards' clocks" \
+    "awk 'BEGIN{exit !(${frac:-0} >= 0.98 && ${spread:-1} < 2e-6)}'"
+  ip netns del "$ns"
+else
+  echo "ok - # SKIP live capture: cannot create a network namespace (not root?)"
+fi
+
 # ---- refusals ----
 "$BIN/vsnsim" --preset "ring:cameras=3,frames=100" --out "$T/trig" --quiet >/dev/null 2>&1
 "$BIN/vsncal" crb "$T/trig" --sigma 0.3 --unsynchronized >"$T/e1.txt" 2>&1

@@ -248,10 +248,13 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  if (scene.free_running && (!log_file.empty() || !frames_dir.empty() || !publish_url.empty())) {
+  // Free-running cameras: the messages carry each camera's own sequence and
+  // board clock (TimingOf); rendered frames would be drawn at the trigger's
+  // time, not the camera's, so they are refused.
+  if (scene.free_running && !frames_dir.empty()) {
     std::fprintf(stderr,
-                 "vsnsim: free-running cameras (unsync=1) give a dataset folder only (--out), "
-                 "not --log, --frames-dir or --publish\n");
+                 "vsnsim: free-running cameras (unsync=1) are not rendered (--frames-dir); "
+                 "--out, --log and --publish are\n");
     return vsn::kExitUsage;
   }
   const auto t0 = std::chrono::steady_clock::now();

@@ -375,7 +375,14 @@ FrameTiming TimingOf(const Scene& scene, int camera, int64_t frame) {
     t.dropped = r.Uniform() < imp.frame_drop_rate;
   }
   const double period = 1.0 / scene.fps;
-  const double t_true = static_cast<double>(frame) * period;
+  // Free-running cameras: frame j at true time phase + j P / (1 + rate), the
+  // board clock (1 + rate) * time + offset (as the dataset's t column).
+  const double phase =
+      scene.free_running && camera < static_cast<int>(imp.phase_s.size()) ? imp.phase_s[camera] : 0;
+  const double rate = scene.free_running && camera < static_cast<int>(imp.rate_ppm.size())
+                          ? imp.rate_ppm[camera] * 1e-6
+                          : 0;
+  const double t_true = phase + static_cast<double>(frame) * period / (1.0 + rate);
   double jitter = 0;
   if (imp.jitter_s > 0) {
     Rng r(Hash(scene.seed, kStreamJitter, f, cam));
@@ -389,7 +396,8 @@ FrameTiming TimingOf(const Scene& scene, int camera, int64_t frame) {
   const int64_t boot_us = static_cast<int64_t>(boot.Uniform(100.0, 10000.0) * 1e6);
   t.t_mono_us = boot_us + static_cast<int64_t>(std::llround((t_true + jitter) * 1e6));
   t.t_realtime_us =
-      scene.epoch_us + static_cast<int64_t>(std::llround((t_true + offset + jitter) * 1e6));
+      scene.epoch_us +
+      static_cast<int64_t>(std::llround(((1.0 + rate) * t_true + offset + jitter) * 1e6));
   // Network and processing latency: 0.3 to 2 ms, below 40 % of a frame
   // period so that the messages of consecutive triggers never interleave.
   Rng lat(Hash(scene.seed, kStreamLatency, f, cam));
