@@ -21,11 +21,13 @@
 #include "host/cli/stream_args.h"
 #include "host/cli/track_input.h"
 #include "host/lib/args.h"
+#include "host/lib/calib_output.h"
 #include "host/lib/calibration_io.h"
 #include "host/lib/io_util.h"
 #include "host/lib/lcm_input.h"
 #include "host/lib/rigid_body.h"
 #include "host/lib/track_stream.h"
+#include "vsn/calib_status_t.hpp"
 #include "vsn/markers3d_t.hpp"
 #include "vsn/rigid_body_t.hpp"
 
@@ -34,6 +36,7 @@ namespace {
 
 constexpr char kChannel[] = "VSN_MARKERS3D";
 constexpr char kBodiesChannel[] = "VSN_BODIES";
+constexpr char kCalibChannel[] = "VSN_CALIB_STATUS";
 
 void PrintHelp(FILE* out) {
   std::fprintf(
@@ -41,7 +44,8 @@ void PrintHelp(FILE* out) {
       "usage: vsncal track --calib calibration.yaml [--lcm-url URL | --log FILE]\n"
       "                    [--publish-url URL | --no-publish] [--csv FILE] [--duration S]\n"
       "                    [--fps F] [--window-ms MS] [--confirm N] [--gate-px PX] [--quiet]\n"
-      "                    [--bodies a.yaml,b.yaml [--bodies-csv FILE]]\n\n"
+      "                    [--bodies a.yaml,b.yaml [--bodies-csv FILE]]\n"
+      "                    [--calib-dir DIR] [--status-csv FILE] [--no-monitor]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) from the edges, validates every message,\n"
       "groups the cameras' frames by hardware trigger, matches blobs across cameras by\n"
       "their epipolar geometry, triangulates every marker seen by >= 2 cameras and keeps\n"
@@ -65,6 +69,13 @@ void PrintHelp(FILE* out) {
       "                     vsn.rigid_body_t on VSN_BODIES\n"
       "  --bodies-csv FILE  also write trigger,t_realtime_us,body,x,y,z,qw,qx,qy,qz,std_pos_mm,\n"
       "                     std_rot_deg,markers (one row per body with a measured pose)\n"
+      "  --calib-dir DIR    where a corrected calibration is written, as calibration-NNNN.yaml\n"
+      "                     (never over an existing one; default: --calib's folder)\n"
+      "  --status-csv FILE  the calibration monitor's state per camera and second:\n"
+      "                     t_realtime_us,camera,state,rms_px,offset_px,correction_deg,\n"
+      "                     correction_mm (also published as vsn.calib_status_t on\n"
+      "                     VSN_CALIB_STATUS about once a second)\n"
+      "  --no-monitor       no calibration monitoring (bump detection and camera recovery)\n"
       "  --quiet            no summary line\n");
 }
 
@@ -74,6 +85,8 @@ struct LcmDeleter {
 
 int RunTrackCommand(int argc, char** argv) {
   std::string calib_path, publish_url, csv_path, bodies_list, bodies_csv_path;
+  std::string calib_dir, status_csv_path;
+  bool monitor_on = true;
   double gate_px = 3;
   int confirm = 3;
   bool quiet = false, have_publish = false, no_publish = false;
@@ -99,6 +112,12 @@ int RunTrackCommand(int argc, char** argv) {
       if (!args.Value(&bodies_list, "a comma-separated list of body files")) return kExitUsage;
     } else if (args.Is("--bodies-csv")) {
       if (!args.Value(&bodies_csv_path, "a file")) return kExitUsage;
+    } else if (args.Is("--calib-dir")) {
+      if (!args.Value(&calib_dir, "a folder")) return kExitUsage;
+    } else if (args.Is("--status-csv")) {
+      if (!args.Value(&status_csv_path, "a file")) return kExitUsage;
+    } else if (args.Is("--no-monitor")) {
+      monitor_on = false;
     } else if (args.Is("--confirm")) {
       if (!args.Int(&confirm, 1, 1000, "an integer 1..1000")) return kExitUsage;
     } else if (args.Is("--gate-px")) {
@@ -116,6 +135,8 @@ int RunTrackCommand(int argc, char** argv) {
   if (source.Check(args) != kExitOk) return kExitUsage;
   if (have_publish && no_publish) return usage("give --publish-url or --no-publish, not both");
   if (!bodies_csv_path.empty() && bodies_list.empty()) return usage("--bodies-csv needs --bodies");
+  if (!monitor_on && (!calib_dir.empty() || !status_csv_path.empty()))
+    return usage("--calib-dir and --status-csv need the monitor (not --no-monitor)");
   std::vector<std::string> body_paths;
   if (!bodies_list.empty()) {
     size_t a = 0;
@@ -211,6 +232,21 @@ int RunTrackCommand(int argc, char** argv) {
     std::fputs(BodiesCsvHeader(), bodies_csv);
   }
 
+  AtomicFile status_csv_file;
+  FILE* status_csv = nullptr;
+  if (!status_csv_path.empty()) {
+    if (!status_csv_file.Open(status_csv_path, &error)) {
+      std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
+      return 1;
+    }
+    status_csv = status_csv_file.file();
+    std::fputs(CalibStatusCsvHeader(), status_csv);
+  }
+  if (calib_dir.empty()) {
+    const size_t slash = calib_path.find_last_of('/');
+    calib_dir = slash == std::string::npos ? "." : calib_path.substr(0, std::max<size_t>(slash, 1));
+  }
+
   TrackStreamOptions opt;
   source.ApplyTo(&opt.sync);
   opt.tracker.confirm_frames = confirm;
@@ -221,6 +257,44 @@ int RunTrackCommand(int argc, char** argv) {
     BodyTrackerOptions bo;
     bo.sigma_px = calib.sigma_px;  // 0 (unknown): from the refinements' residuals
     stream.SetBodies(bodies, bo);
+  }
+
+  // Calibration monitoring (host/lib/calib_monitor.h): status once a second
+  // and at changes; a new calibration-NNNN.yaml at every change.
+  int generation = 0, next_number = NextCalibrationNumber(calib_dir), calib_errors = 0;
+  int64_t t0_us = -1;
+  std::vector<std::string> written;
+  std::vector<uint8_t> status_buf;
+  calib_status_t status_msg;
+  CalibMonitor* monitor = nullptr;
+  if (monitor_on) {
+    CalibMonitorOptions mo;
+    if (source.fps > 0) mo.fps = source.fps;
+    monitor = stream.EnableMonitor(calib, mo);
+    monitor->on_status = [&](const std::vector<CameraCalibStatus>& st, int64_t trigger,
+                             int64_t t_us, bool tick) {
+      if (t0_us < 0) t0_us = t_us;
+      if (tick && status_csv) std::fputs(CalibStatusCsvRows(st, t_us).c_str(), status_csv);
+      if (out_lcm) {
+        ToCalibStatusMessage(*monitor, generation, trigger, t_us, LiveClockUs(), &status_msg);
+        status_buf.resize(static_cast<size_t>(status_msg.getEncodedSize()));
+        const int n = status_msg.encode(status_buf.data(), 0, static_cast<int>(status_buf.size()));
+        if (n < 0 || lcm_publish(out_lcm.get(), kCalibChannel, status_buf.data(),
+                                 static_cast<unsigned>(n)) != 0)
+          calib_errors++;
+      }
+    };
+    monitor->on_change = [&](const CalibrationResult& c, const std::vector<int>& changed,
+                             int64_t, int64_t t_us) {
+      std::string path, why;
+      if (!WriteCalibrationGeneration(calib_dir, c, t_us, changed, &next_number, &path, &why)) {
+        std::fprintf(stderr, "vsncal track: %s\n", why.c_str());
+        calib_errors++;
+        return;
+      }
+      generation = next_number++;
+      written.push_back(path);
+    };
   }
 
   std::vector<uint8_t> buf(4096);  // encode buffer (a full message is 1248 bytes)
@@ -270,6 +344,11 @@ int RunTrackCommand(int argc, char** argv) {
     bodies_csv_file.Discard();
     ok = false;
   }
+  if (status_csv && (!ok || !status_csv_file.Commit(&error))) {
+    if (ok) std::fprintf(stderr, "vsncal track: %s\n", error.c_str());
+    status_csv_file.Discard();
+    ok = false;
+  }
   const TrackerStats& ts = stream.tracker().stats();
   const InputStats& is = input_stats;
   if (!quiet)
@@ -289,6 +368,16 @@ int RunTrackCommand(int argc, char** argv) {
         bodies.size(), static_cast<long long>(bs.measured), static_cast<long long>(bs.coasting),
         static_cast<long long>(bs.lost), static_cast<long long>(bs.ambiguous));
   }
+  if (!quiet && monitor) {
+    std::printf("calibration: sigma %.3f px, designed false alarms %g per camera-hour (h %.1f, "
+                "%.1f), %zu state changes, %zu new calibration files%s\n",
+                monitor->sigma_px(), monitor->options().false_alarms_per_hour,
+                monitor->threshold_offset(), monitor->threshold_scale(),
+                monitor->history().size(), written.size(), written.empty() ? "" : ":");
+    for (const std::string& w : written) std::printf("  %s\n", w.c_str());
+    std::fputs(CalibHistoryText(*monitor, t0_us < 0 ? 0 : t0_us).c_str(), stdout);
+  }
+  if (calib_errors) ok = false;
   if (quiet && is.log_bad_spans)
     std::fprintf(stderr, "vsncal track: %s: %s\n", source.log_path.c_str(),
                  LogDamageText(is).c_str());

@@ -87,7 +87,7 @@ std::string CalibrationVerdict(const CalibrationResult& r) {
   return VerdictOf(v, r.usable);
 }
 
-std::string CalibrationToYaml(const CalibrationResult& r) {
+std::string CalibrationToYaml(const CalibrationResult& r, const CalibrationGeneration* gen) {
   cv::FileStorage fs(
       ".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   const int m = r.num_cameras;
@@ -189,6 +189,15 @@ std::string CalibrationToYaml(const CalibrationResult& r) {
     fs << s;
   }
   fs << "]";
+  if (gen) {
+    fs << "generation" << gen->generation;
+    // A double: board times in µs need more than an int's 32 bits (exact to 2^53).
+    fs << "t_realtime_us" << static_cast<double>(gen->t_realtime_us);
+    fs << "changed_cameras"
+       << "[";
+    for (int c : gen->changed_cameras) fs << c;
+    fs << "]";
+  }
   return fs.releaseAndGetString();
 }
 

@@ -21,6 +21,7 @@
 // before them still load (every camera then reads as "pass", no next step).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -37,8 +38,19 @@ std::string CalibrationVerdict(const CalibrationResult& result);
 // and whether at least two cameras are calibrated (the report's reader).
 std::string VerdictOf(const std::vector<std::string>& camera_verdicts, bool usable);
 
+// A calibration written by `vsncal track`'s monitor (issue 18) gets three
+// more top-level keys: generation (NNNN of calibration-NNNN.yaml),
+// t_realtime_us (board time of the change) and changed_cameras (a sequence
+// of camera indices). Readers ignore them.
+struct CalibrationGeneration {
+  int generation = 0;
+  int64_t t_realtime_us = 0;
+  std::vector<int> changed_cameras;
+};
+
 // Serialises the result (written atomically: temporary file, then rename).
-std::string CalibrationToYaml(const CalibrationResult& result);
+std::string CalibrationToYaml(const CalibrationResult& result,
+                              const CalibrationGeneration* generation = nullptr);
 bool WriteCalibration(const std::string& path, const CalibrationResult& result, std::string* error);
 
 // Reads a calibration.yaml back into the fields of a CalibrationResult that

@@ -68,6 +68,18 @@ Tracker::Tracker(const std::vector<Camera>& cameras, const std::vector<Rigid3d>&
   cam_begin_.assign(M + 1, 0);
 }
 
+void Tracker::SetCameraEnabled(int c, bool enabled) {
+  if (c >= 0 && c < num_cameras()) cams_[c].enabled = enabled;
+}
+
+void Tracker::SetCameraPose(int c, const Rigid3d& cam_from_world) {
+  if (c < 0 || c >= num_cameras()) return;
+  Cam& cam = cams_[c];
+  cam.cam_from_world = cam_from_world;
+  cam.R_world_from_cam = cam_from_world.R().transpose();
+  cam.center = cam_from_world.Center();
+}
+
 bool Tracker::Ray(int c, const Eigen::Vector2d& uv, Eigen::Vector3d* ray) const {
   const auto b = cams_[c].camera.CamFromImg(uv);
   if (!b) return false;
@@ -340,7 +352,8 @@ void Tracker::Process(int64_t trigger, const std::vector<uint8_t>& present_in,
   for (int c = 0; c < M; ++c) {
     cam_begin_[c] = static_cast<int>(blobs_.size());
     present[c] = c < static_cast<int>(present_in.size()) && present_in[c] &&
-                 c < static_cast<int>(uv.size()) && cams_[c].usable;
+                 c < static_cast<int>(uv.size()) && cams_[c].usable &&
+                 cams_[c].enabled;
     if (!present[c]) continue;
     out->cameras_present++;
     for (const Eigen::Vector2d& p : uv[c]) {

@@ -120,6 +120,15 @@ class Tracker {
                 Eigen::Matrix<double, 2, 3>* J) const;
   bool usable(int c) const { return c >= 0 && c < num_cameras() && cams_[c].usable; }
 
+  // Calibration monitoring (host/lib/calib_monitor.h): a camera left out of
+  // matching and triangulation (its blobs ignored, Project/Residual still
+  // work), and a camera's pose replaced (a recovered camera).
+  void SetCameraEnabled(int c, bool enabled);
+  bool enabled(int c) const { return usable(c) && cams_[c].enabled; }
+  void SetCameraPose(int c, const Rigid3d& cam_from_world);
+  const Rigid3d& pose(int c) const { return cams_[c].cam_from_world; }
+  const Camera& camera(int c) const { return cams_[c].camera; }
+
   int num_cameras() const { return static_cast<int>(cams_.size()); }
   int live_tracks() const { return static_cast<int>(tracks_.size()); }
   const TrackerStats& stats() const { return stats_; }
@@ -128,6 +137,7 @@ class Tracker {
  private:
   struct Cam {
     bool usable = false;
+    bool enabled = true;  // SetCameraEnabled
     Camera camera;
     Rigid3d cam_from_world;
     Eigen::Matrix3d R_world_from_cam;

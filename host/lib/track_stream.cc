@@ -27,6 +27,12 @@ void TrackStream::SetBodies(std::vector<RigidBody> bodies, const BodyTrackerOpti
   bodies_ = std::make_unique<BodyTracker>(&tracker_, std::move(bodies), options);
 }
 
+CalibMonitor* TrackStream::EnableMonitor(const CalibrationResult& calib,
+                                         const CalibMonitorOptions& options) {
+  monitor_ = std::make_unique<CalibMonitor>(&tracker_, calib, options);
+  return monitor_.get();
+}
+
 void TrackStream::Add(const CameraFrame& frame) {
   if (frame.camera >= 0 && frame.camera < static_cast<int>(recent_.size()) && frame.sequence >= 0)
     recent_[frame.camera][frame.sequence % kRing] = {frame.sequence, frame.t_realtime_us};
@@ -67,6 +73,7 @@ void TrackStream::Emit(int64_t now_us) {
     }
     tracker_.Process(f.trigger, f.present, f.uv, &out_);
     if (on_frame) on_frame(out_, info);
+    if (monitor_) monitor_->Process(out_, f.present, f.uv, info.t_realtime_us);
     if (bodies_) {
       bodies_->Process(out_, &body_out_);
       if (on_bodies) on_bodies(body_out_, info);

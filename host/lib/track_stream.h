@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "host/lib/body_track.h"
+#include "host/lib/calib_monitor.h"
 #include "host/lib/lcm_input.h"
 #include "host/lib/sync.h"
 #include "host/lib/track.h"
@@ -45,6 +46,10 @@ class TrackStream {
   // go to on_bodies after on_frame.
   void SetBodies(std::vector<RigidBody> bodies, const BodyTrackerOptions& options);
 
+  // Calibration monitoring (host/lib/calib_monitor.h) of every frame, after
+  // the tracker; calib: the calibration the cameras came from.
+  CalibMonitor* EnableMonitor(const CalibrationResult& calib, const CalibMonitorOptions& options);
+
   // One validated message; the frames it completes are tracked and handed to
   // on_frame (in trigger order).
   void Add(const CameraFrame& frame);
@@ -59,6 +64,7 @@ class TrackStream {
   const FrameSync& sync() const { return sync_; }
   const Tracker& tracker() const { return tracker_; }
   const BodyTracker* body_tracker() const { return bodies_.get(); }
+  CalibMonitor* monitor() const { return monitor_.get(); }
 
  private:
   void Emit(int64_t now_us);
@@ -69,6 +75,7 @@ class TrackStream {
   std::vector<SyncedFrame> ready_;
   TrackFrame out_;
   std::unique_ptr<BodyTracker> bodies_;
+  std::unique_ptr<CalibMonitor> monitor_;
   BodyFrame body_out_;
   // Per camera, the recent messages' (sequence, board realtime), a ring
   // indexed by sequence, to give an output frame its board time.

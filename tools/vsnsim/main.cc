@@ -61,6 +61,10 @@ const char kUsage[] =
     "                       frames (0..0.5)\n"
     "  --yaw-rate W         spin of the bodies, rad/s (default 2.5)\n"
     "  --spurious R         spurious blobs per camera-frame (Poisson; default the scene's)\n"
+    "  --bump CAM:TRIGGER:DEG:MM  camera CAM turns by DEG (across its optical axis) and\n"
+    "                       moves by MM at TRIGGER (repeatable; wand, --rigid-body, --bodies);\n"
+    "                       the true poses go to camera_poses.csv (--out, truth/ for the wand)\n"
+    "  --drift CAM:DEG_PER_MIN  camera CAM turns slowly from trigger 0 (repeatable)\n"
     "  --quiet              no coverage summary\n"
     "  --help               this text\n"
     "  --version            the version\n";
@@ -109,6 +113,7 @@ int main(int argc, char** argv) {
   bodies.num_bodies = 0;
   long long num_bodies = 0, body_markers = 5, body_index = -1;
   double spurious = -1;
+  std::vector<CameraMotion> motions;  // --bump, --drift
   vsn::ArgParser args("vsnsim", argc, argv);
 
   while (args.Next()) {
@@ -164,6 +169,14 @@ int main(int argc, char** argv) {
       if (!args.Double(&bodies.yaw_rate, 0, 20, "0..20")) return vsn::kExitUsage;
     } else if (args.Is("--spurious")) {
       if (!args.Double(&spurious, 0, 40, "0..40")) return vsn::kExitUsage;
+    } else if (args.Is("--bump") || args.Is("--drift")) {
+      const bool drift = args.Is("--drift");
+      std::string text, why;
+      CameraMotion m;
+      if (!args.Value(&text)) return vsn::kExitUsage;
+      if (!ParseCameraMotion(text, drift, &m, &why))
+        return args.Usage(std::string(drift ? "--drift " : "--bump ") + why);
+      motions.push_back(m);
     } else if (args.Is("--rigid-body")) {
       if (!args.Int(&rigid_body, 1, 40, "1..40")) return vsn::kExitUsage;
     } else {
@@ -223,6 +236,14 @@ int main(int argc, char** argv) {
     scene.wand_path.resize(static_cast<size_t>(frames));
   }
   if (frames >= 0) scene.num_frames = static_cast<int>(frames);
+  for (const CameraMotion& m : motions) {
+    if (m.camera >= static_cast<int>(scene.cameras.size())) {
+      std::fprintf(stderr, "vsnsim: --bump/--drift: camera %d: the scene has %zu cameras\n",
+                   m.camera, scene.cameras.size());
+      return vsn::kExitUsage;
+    }
+    scene.camera_motions.push_back(m);
+  }
   if (noise >= 0) scene.imperfections.pixel_noise = noise;
   if (spurious >= 0) scene.imperfections.spurious_rate = spurious;
   if (num_bodies > 0) {

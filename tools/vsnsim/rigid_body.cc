@@ -54,7 +54,7 @@ void RenderMarkers(const Scene& scene, const RigidBodyOptions& options,
     for (size_t m = 0; m < f.markers.size(); ++m) {
       if (m < hidden.size() && hidden[m]) continue;
       Eigen::Vector2d p;
-      if (!ProjectVisible(scene, c, f.markers[m], &p)) continue;
+      if (!ProjectVisibleAt(scene, c, f.trigger, f.markers[m], &p)) continue;
       if (options.drop_rate > 0 && unif(rng) < options.drop_rate) continue;
       uv.push_back(p);
       label.push_back(static_cast<int>(m));
@@ -248,6 +248,7 @@ bool WriteTrueCalibration(const std::string& path, const Scene& scene, std::stri
   r.reference_camera = 0;
   r.world_frame = "triangle";
   r.ref_from_world = scene.cameras.empty() ? Rigid3d() : scene.cameras[0].cam_from_world;
+  r.sigma_px = scene.imperfections.pixel_noise;  // the monitor's sigma (issue 18)
   for (const SimCamera& c : scene.cameras) {
     CameraCalibration cc;
     cc.calibrated = true;
@@ -274,6 +275,9 @@ bool RunRigidBody(const Scene& scene, int num_markers, const std::string& log_pa
     if (!MakeDirs(out_dir, error) ||
         !WriteTrueCalibration(out_dir + "/calibration.yaml", scene, error) ||
         !WriteRigidBodyTruth(out_dir + "/rigid_body.csv", run, error))
+      return false;
+    if (!scene.camera_motions.empty() &&
+        !WriteCameraPoses(out_dir + "/camera_poses.csv", scene, o.num_frames, error))
       return false;
   }
   return true;
@@ -435,6 +439,9 @@ bool RunBodies(const Scene& scene, const BodiesOptions& options, const std::stri
   if (!MakeDirs(out_dir, error) ||
       !WriteTrueCalibration(out_dir + "/calibration.yaml", scene, error) ||
       !WriteBodiesTruth(out_dir + "/bodies.csv", run, error))
+    return false;
+  if (!scene.camera_motions.empty() &&
+      !WriteCameraPoses(out_dir + "/camera_poses.csv", scene, options.base.num_frames, error))
     return false;
   AtomicFile mk;
   if (!mk.Open(out_dir + "/body_markers.csv", error)) return false;

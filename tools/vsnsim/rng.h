@@ -26,6 +26,7 @@ enum Stream : uint64_t {
   kStreamIntrinsics = 13,
   kStreamPoints = 14,
   kStreamPointNoise = 15,
+  kStreamCameraMotion = 16,
 };
 
 inline uint64_t SplitMix64(uint64_t x) {

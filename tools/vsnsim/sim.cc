@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+
+#include <Eigen/Geometry>
 
 #include "tools/vsnsim/rng.h"
 
@@ -57,6 +60,12 @@ CamCache MakeCache(const SimCamera& sc) {
     c.max_tan2 = r * r;
   }
   return c;
+}
+
+void SetCachePose(CamCache* c, const Rigid3d& cam_from_world) {
+  c->R = cam_from_world.R();
+  c->t = cam_from_world.translation;
+  c->center = cam_from_world.Center();
 }
 
 bool ProjectCached(const Scene& scene, const CamCache& c, const Eigen::Vector3d& p_world,
@@ -340,6 +349,87 @@ std::vector<Eigen::Vector3d> WandMarkersAtTime(const Scene& scene, double time_s
   return out;
 }
 
+Rigid3d CameraPoseAt(const Scene& scene, int camera, int64_t trigger) {
+  Rigid3d pose = scene.cameras.at(static_cast<size_t>(camera)).cam_from_world;
+  for (size_t i = 0; i < scene.camera_motions.size(); ++i) {
+    const CameraMotion& m = scene.camera_motions[i];
+    if (m.camera != camera) continue;
+    Rng rng(Hash(scene.seed, kStreamCameraMotion, static_cast<uint64_t>(camera), i));
+    const double a = rng.Uniform(0, 2 * M_PI);
+    const Eigen::Vector3d axis(std::cos(a), std::sin(a), 0);  // across the optical axis
+    Eigen::Vector3d dir(rng.Gaussian(), rng.Gaussian(), rng.Gaussian());
+    dir.normalize();
+    double deg = 0, mm = 0;
+    if (m.deg_per_min != 0) {
+      deg = m.deg_per_min * static_cast<double>(trigger) / scene.fps / 60.0;
+    } else if (trigger >= m.trigger) {
+      deg = m.deg;
+      mm = m.mm;
+    }
+    if (deg == 0 && mm == 0) continue;
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(deg * M_PI / 180, axis));
+    pose = Rigid3d(q * pose.rotation, q * pose.translation + mm * 1e-3 * dir);
+  }
+  return pose;
+}
+
+bool ParseCameraMotion(const std::string& text, bool drift, CameraMotion* out,
+                       std::string* error) {
+  std::vector<double> v;
+  size_t a = 0;
+  while (a <= text.size()) {
+    const size_t b = std::min(text.find(':', a), text.size());
+    const std::string part = text.substr(a, b - a);
+    char* end = nullptr;
+    const double x = std::strtod(part.c_str(), &end);
+    if (part.empty() || *end != 0 || !std::isfinite(x)) {
+      *error = "'" + text + "': '" + part + "' is not a number";
+      return false;
+    }
+    v.push_back(x);
+    a = b + 1;
+  }
+  const size_t want = drift ? 2 : 4;
+  if (v.size() != want) {
+    *error = "'" + text + "': expected " +
+             (drift ? std::string("CAM:DEG_PER_MIN") : std::string("CAM:TRIGGER:DEG:MM"));
+    return false;
+  }
+  if (v[0] < 0 || v[0] > 4095 || v[0] != std::floor(v[0])) {
+    *error = "'" + text + "': the camera must be an index 0..4095";
+    return false;
+  }
+  CameraMotion m;
+  m.camera = static_cast<int>(v[0]);
+  if (drift) {
+    if (!(std::abs(v[1]) <= 60)) {
+      *error = "'" + text + "': the drift must be within +-60 degrees per minute";
+      return false;
+    }
+    m.deg_per_min = v[1];
+  } else {
+    if (v[1] < 0 || v[1] != std::floor(v[1]) || !(std::abs(v[2]) <= 45) ||
+        !(std::abs(v[3]) <= 1000)) {
+      *error = "'" + text + "': TRIGGER >= 0 (an integer), |DEG| <= 45, |MM| <= 1000";
+      return false;
+    }
+    m.trigger = static_cast<int64_t>(v[1]);
+    m.deg = v[2];
+    m.mm = v[3];
+  }
+  *out = m;
+  return true;
+}
+
+bool ProjectVisibleAt(const Scene& scene, int camera, int64_t trigger,
+                      const Eigen::Vector3d& p_world, Eigen::Vector2d* uv) {
+  if (scene.camera_motions.empty()) return ProjectVisible(scene, camera, p_world, uv);
+  if (camera < 0 || camera >= static_cast<int>(scene.cameras.size())) return false;
+  SimCamera sc = scene.cameras[camera];
+  sc.cam_from_world = CameraPoseAt(scene, camera, trigger);
+  return ProjectCached(scene, MakeCache(sc), p_world, uv, nullptr);
+}
+
 bool ProjectVisible(const Scene& scene, int camera, const Eigen::Vector3d& p_world,
                     Eigen::Vector2d* uv) {
   if (camera < 0 || camera >= static_cast<int>(scene.cameras.size())) return false;
@@ -535,6 +625,7 @@ bool Simulate(const Scene& scene, SimResult* out, std::string* error) {
   };
   // One camera-frame: the markers projected and emitted (blobs, labels).
   auto emit = [&](int c, int64_t f, const std::vector<Eigen::Vector3d>& mk) {
+    if (!scene.camera_motions.empty()) SetCachePose(&caches[c], CameraPoseAt(scene, c, f));
     if (scene.imperfections.frame_drop_rate > 0 && TimingOf(scene, c, f).dropped) {
       truth.dropped_frames.push_back({f, c});
       return;
@@ -581,6 +672,8 @@ bool Simulate(const Scene& scene, SimResult* out, std::string* error) {
     if (!any) break;
   }
 
+  if (!scene.camera_motions.empty())  // the triangle is captured before the motions
+    for (int c = 0; c < M; ++c) SetCachePose(&caches[c], scene.cameras[c].cam_from_world);
   if (scene.has_triangle) {
     d.has_triangle = true;
     d.triangle = scene.triangle;

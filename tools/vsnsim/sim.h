@@ -61,6 +61,18 @@ struct Imperfections {
   std::vector<double> rate_ppm;
 };
 
+// A camera that moves during a run (issue 18): a bump (at `trigger` the pose
+// turns by deg about an axis across the optical axis and the camera moves by
+// mm, both directions drawn from the seed and the camera) or a slow drift
+// (deg_per_min about such an axis, from trigger 0). In the camera frame:
+// R' = exp(w) R, t' = exp(w) t + v.
+struct CameraMotion {
+  int camera = 0;
+  int64_t trigger = 0;  // bump: from this trigger on
+  double deg = 0, mm = 0;
+  double deg_per_min = 0;  // drift (0 = a bump)
+};
+
 struct Scene {
   std::string name;
   std::vector<SimCamera> cameras;
@@ -93,7 +105,19 @@ struct Scene {
   // Not with wand_path, the LCM log, live output or rendering.
   bool free_running = false;
   bool write_time = false;  // triggered cameras too: blobs.csv's t = frame / fps + clock offset
+  std::vector<CameraMotion> camera_motions;  // bumps and drifts (vsnsim --bump, --drift)
 };
+
+// Camera c's true pose at a trigger (its cam_from_world moved by the scene's
+// camera_motions up to then).
+Rigid3d CameraPoseAt(const Scene& scene, int camera, int64_t trigger);
+// Parses --bump CAM:TRIGGER:DEG:MM or --drift CAM:DEG_PER_MIN into a motion.
+bool ParseCameraMotion(const std::string& text, bool drift, CameraMotion* out, std::string* error);
+// CSV of the moved cameras' true poses (trigger,camera,qw,qx,qy,qz,tx,ty,tz,
+// cam_from_world): every camera at trigger 0, a bumped one at its bump, a
+// drifting one every second and at the last trigger. Written atomically.
+bool WriteCameraPoses(const std::string& path, const Scene& scene, int64_t num_frames,
+                      std::string* error);
 
 // Built-in scenes. `spec` is a preset name optionally followed by options:
 //   "paper8"                                the paper's 8 cameras (README)
@@ -188,6 +212,9 @@ std::vector<Eigen::Vector3d> WandMarkersAtTime(const Scene& scene, double time_s
 // model's monotonic range, inside the image, within range, not occluded.
 bool ProjectVisible(const Scene& scene, int camera, const Eigen::Vector3d& p_world,
                     Eigen::Vector2d* uv);
+// ... with the camera where it is at `trigger` (CameraPoseAt).
+bool ProjectVisibleAt(const Scene& scene, int camera, int64_t trigger,
+                      const Eigen::Vector3d& p_world, Eigen::Vector2d* uv);
 // ProjectVisible for many points: the per-camera precomputation (the models'
 // monotonic range) done once. Keeps a reference to the scene.
 class SceneProjector {

@@ -1,4 +1,5 @@
 // Ground truth files of a simulated dataset (DATASET/truth/).
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 
@@ -55,6 +56,32 @@ std::string LabelledCsv(const std::vector<Truth::LabelledBlob>& blobs) {
 }
 
 }  // namespace
+
+bool WriteCameraPoses(const std::string& path, const Scene& scene, int64_t num_frames,
+                      std::string* error) {
+  std::string out = "trigger,camera,qw,qx,qy,qz,tx,ty,tz\n";
+  char buf[256];
+  auto row = [&](int64_t k, int c) {
+    const Rigid3d p = CameraPoseAt(scene, c, k);
+    std::snprintf(buf, sizeof buf, "%lld,%d,%.12f,%.12f,%.12f,%.12f,%.9f,%.9f,%.9f\n",
+                  static_cast<long long>(k), c, p.rotation.w(), p.rotation.x(), p.rotation.y(),
+                  p.rotation.z(), p.translation.x(), p.translation.y(), p.translation.z());
+    out += buf;
+  };
+  const int M = static_cast<int>(scene.cameras.size());
+  for (int c = 0; c < M; ++c) row(0, c);
+  const int64_t second = std::max<int64_t>(1, static_cast<int64_t>(scene.fps));
+  for (const CameraMotion& m : scene.camera_motions) {
+    if (m.camera >= M) continue;
+    if (m.deg_per_min == 0) {
+      if (m.trigger > 0 && m.trigger < num_frames) row(m.trigger, m.camera);
+      continue;
+    }
+    for (int64_t k = second; k < num_frames; k += second) row(k, m.camera);
+    if (num_frames > 1) row(num_frames - 1, m.camera);
+  }
+  return AtomicWriteFile(path, out, error);
+}
 
 bool WriteTruth(const std::string& dir, const Truth& truth, const Scene& scene,
                 std::string* error) {
@@ -126,6 +153,9 @@ bool WriteTruth(const std::string& dir, const Truth& truth, const Scene& scene,
     }
     if (!AtomicWriteFile(dir + "/clocks.csv", out, error)) return false;
   }
+  if (!scene.camera_motions.empty() &&
+      !WriteCameraPoses(dir + "/camera_poses.csv", scene, scene.num_frames, error))
+    return false;
   return WriteScene(dir + "/scene.yaml", scene, error);
 }
 
