@@ -16,9 +16,9 @@ namespace {
 constexpr double kClip = 4.0;  // whitened residuals are clipped to this norm
 // Decisions at the end of suspect / recovering: p = 1e-6 per test.
 const double kOffsetChi2 = 2 * std::log(1e6);  // chi^2(2) upper 1e-6 point
-constexpr double kScaleZ = 4.75;                // normal upper 1e-6 point
+constexpr double kScaleZ = 4.75;               // normal upper 1e-6 point
 constexpr int kMinDecisionSamples = 10;
-constexpr size_t kMaxPairs = 3000;
+constexpr size_t kMaxPairs = 1000;  // pairs kept for the re-estimation (a uniform sample)
 constexpr size_t kRansacPairs = 300;
 
 // Page's CUSUM increment: the log-likelihood ratio of Exp(theta) against
@@ -103,8 +103,7 @@ void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<u
                              const std::vector<std::vector<Eigen::Vector2d>>& uv,
                              std::vector<Sample>* out, std::vector<Pair>* pairs) {
   out->clear();
-  if (c >= static_cast<int>(present.size()) || !present[c] ||
-      c >= static_cast<int>(uv.size()))
+  if (c >= static_cast<int>(present.size()) || !present[c] || c >= static_cast<int>(uv.size()))
     return;
   const Eigen::Vector2d shift = cams_[c].shift;
   // Where every marker falls in c (shifted by the expected residual).
@@ -121,7 +120,8 @@ void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<u
     Sample s;
     if (it != m.cameras.end()) {
       // c took part: the point again without it.
-      if (m.cameras.size() < 3 || static_cast<int>(out->size()) >= kMaxSamples) continue;
+      if (m.cameras.size() < 3 || (static_cast<int>(out->size()) >= kMaxSamples && !pairs))
+        continue;
       obs.clear();
       for (size_t k = 0; k < m.cameras.size(); ++k) {
         if (m.cameras[k] == c) continue;
@@ -135,7 +135,10 @@ void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<u
       Eigen::Matrix3d cov;
       double rms;
       if (!tracker_->Triangulate(obs, &X, &rms, &cov, &kept)) continue;
-      if (Whiten(c, X, cov, m.uv[it - m.cameras.begin()], &s)) out->push_back(s);
+      const Eigen::Vector2d& uvc = m.uv[it - m.cameras.begin()];
+      if (pairs) pairs->push_back({X, uvc, cov});
+      if (static_cast<int>(out->size()) < kMaxSamples && Whiten(c, X, cov, uvc, &s))
+        out->push_back(s);
       continue;
     }
     // c did not take part: its blob near the point's projection.
@@ -148,6 +151,21 @@ void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<u
     if (static_cast<int>(out->size()) < kMaxSamples &&
         Whiten(c, m.position, m.cov_per_px2, uv[c][b], &s))
       out->push_back(s);
+  }
+}
+
+void CalibMonitor::AddPairs(Cam* k, const std::vector<Pair>& pairs) {
+  // A uniform sample (reservoir) of all the pairs since the bump: the
+  // points spread over the image as the markers moved, not only the latest.
+  for (const Pair& p : pairs) {
+    k->seen++;
+    if (k->pairs.size() < kMaxPairs) {
+      k->pairs.push_back(p);
+      continue;
+    }
+    k->lcg = k->lcg * 6364136223846793005ULL + 1442695040888963407ULL;
+    const uint64_t j = (k->lcg >> 11) % static_cast<uint64_t>(k->seen);
+    if (j < kMaxPairs) k->pairs[j] = p;
   }
 }
 
@@ -189,25 +207,27 @@ void CalibMonitor::Learn(const std::vector<double>& q) {
   if (med > 0) sigma_ = std::sqrt(med / (2 * std::log(2.0)));
 }
 
-void CalibMonitor::Recover(int c, int64_t trigger, int64_t t_us) {
+bool CalibMonitor::Recover(int c, bool refit) {
   Cam& k = cams_[c];
   CameraCalibStatus& st = cams_status_[c];
   const Camera& camera = tracker_->camera(c);
   const double sigma = sigma_ > 0 ? sigma_ : 1.0;
-  std::vector<Eigen::Vector3d> X;
-  std::vector<Eigen::Vector2d> uv;
-  const size_t step = std::max<size_t>(1, k.pairs.size() / kRansacPairs);
-  for (size_t i = 0; i < k.pairs.size(); i += step) {
-    X.push_back(k.pairs[i].X);
-    uv.push_back(k.pairs[i].uv);
-  }
   ResectionOptions ro;
   ro.threshold_px = std::max(2.0, 6 * sigma);
   ro.max_trials = 300;
-  Rigid3d pose;
-  if (!ResectCamera(camera, X, uv, ro, &pose)) {
-    k.pairs.erase(k.pairs.begin(), k.pairs.begin() + static_cast<long>(k.pairs.size() / 2));
-    return;
+  Rigid3d pose = tracker_->pose(c);
+  if (!refit) {
+    std::vector<Eigen::Vector3d> X;
+    std::vector<Eigen::Vector2d> uv;
+    const size_t step = std::max<size_t>(1, k.pairs.size() / kRansacPairs);
+    for (size_t i = 0; i < k.pairs.size(); i += step) {
+      X.push_back(k.pairs[i].X);
+      uv.push_back(k.pairs[i].uv);
+    }
+    if (!ResectCamera(camera, X, uv, ro, &pose)) {
+      k.pairs.erase(k.pairs.begin(), k.pairs.begin() + static_cast<long>(k.pairs.size() / 2));
+      return false;
+    }
   }
   // All pairs, weighted by their points' uncertainty; inliers at 5 sigma,
   // twice (RANSAC's pose, then the refined one).
@@ -238,11 +258,12 @@ void CalibMonitor::Recover(int c, int64_t trigger, int64_t t_us) {
     }
     if (static_cast<int>(Xi.size()) < opt_.min_resection_points / 2 ||
         !RefineCameraPose(camera, Xi, uvi, &info, &pose, &cov, &rms)) {
-      k.pairs.erase(k.pairs.begin(), k.pairs.begin() + static_cast<long>(k.pairs.size() / 2));
-      return;
+      if (!refit)
+        k.pairs.erase(k.pairs.begin(), k.pairs.begin() + static_cast<long>(k.pairs.size() / 2));
+      return false;
     }
   }
-  const Rigid3d& old = tracker_->pose(c);
+  const Rigid3d& old = k.base;  // the pose before the bump
   const Eigen::AngleAxisd dr(pose.rotation * old.rotation.conjugate());
   st.correction_deg = std::abs(dr.angle()) * 180 / M_PI;
   st.correction_mm = (pose.Center() - old.Center()).norm() * 1000;
@@ -250,11 +271,24 @@ void CalibMonitor::Recover(int c, int64_t trigger, int64_t t_us) {
   st.recovered_cov = sigma * sigma * cov;
   st.recovered_points = Xi;
   st.recovered_uv = uvi;
-  st.recoveries++;
+  if (!refit) st.recoveries++;
   tracker_->SetCameraPose(c, pose);
-  k.pairs.clear();
   k.shift.setZero();
-  SetState(c, CalibState::kRecovering, trigger, t_us);
+  return true;
+}
+
+void CalibMonitor::CommitPose(int c, int64_t trigger, int64_t t_us) {
+  // The new generation of the calibration.
+  CameraCalibration& cc = calib_.cameras[c];
+  cc.cam_from_world = tracker_->pose(c);
+  const Eigen::Matrix3d Rt = cc.cam_from_world.R().transpose();
+  const Eigen::Matrix3d cov_c =
+      Rt * cams_status_[c].recovered_cov.bottomRightCorner<3, 3>() * Rt.transpose();
+  cc.position_std = cov_c.diagonal().cwiseMax(0).cwiseSqrt();
+  changed_.push_back(c);
+  generation_++;
+  if (on_change) on_change(calib_, changed_, trigger, t_us);
+  changed_.clear();
 }
 
 void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& present,
@@ -268,11 +302,15 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
   bool changed = false;
   std::vector<Sample> samples;
   std::vector<Pair> new_pairs;
+  int alarm = -1;
+  double alarm_score = 0;
+  std::vector<Sample> alarm_samples;
   for (int c = 0; c < M; ++c) {
     CameraCalibStatus& st = cams_status_[c];
     if (st.state == CalibState::kUnused) continue;
     Cam& k = cams_[c];
-    const bool bumped = st.state == CalibState::kBumped;
+    const bool bumped = st.state == CalibState::kBumped || st.state == CalibState::kRecovering ||
+                        (st.state == CalibState::kOk && k.settle_until > trigger);
     new_pairs.clear();
     Residuals(c, frame, present, uv, &samples, bumped ? &new_pairs : nullptr);
     // The window of the reported statistics.
@@ -310,6 +348,18 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
     const int64_t since = trigger - st.state_since_trigger;
     switch (st.state) {
       case CalibState::kOk: {
+        if (k.settle_until > 0) {  // recovered: refined once more on more of the image
+          AddPairs(&k, new_pairs);
+          if (trigger >= k.settle_until) {
+            k.settle_until = 0;
+            if (Recover(c, true)) {
+              CommitPose(c, trigger, t_us);
+              changed = true;
+            }
+            k.pairs.clear();
+            k.seen = 0;
+          }
+        }
         if (samples.empty()) break;
         Eigen::Vector2d sw = Eigen::Vector2d::Zero();
         for (const Sample& s : samples) {
@@ -319,10 +369,19 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
         }
         const double y = sw.squaredNorm() / static_cast<double>(samples.size());
         st.cusum_offset = std::max(0.0, st.cusum_offset + Llr(0.5 * y, opt_.design_theta));
-        if (st.cusum_offset >= h_offset_ || st.cusum_scale >= h_scale_) {
-          SetState(c, CalibState::kSuspect, trigger, t_us);
-          accumulate();
+        const double score = std::max(st.cusum_offset / h_offset_, st.cusum_scale / h_scale_);
+        if (score >= 1 && k.settle_until > trigger) {
+          // Settling after a recovery: the pose is refitted on the pairs so
+          // far (more of the image than at the recovery), not flagged again.
+          if (Recover(c, true)) CommitPose(c, trigger, t_us);
+          st.cusum_offset = st.cusum_scale = 0;
           changed = true;
+          break;
+        }
+        if (score >= 1 && score > alarm_score) {  // the strongest alarm of the frame
+          alarm = c;
+          alarm_score = score;
+          alarm_samples = samples;
         }
         break;
       }
@@ -332,45 +391,38 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
           if (Significant(k)) {
             k.shift = k.sum_r / static_cast<double>(k.n);
             k.pairs.clear();
-            tracker_->SetCameraEnabled(c, false);
+            k.seen = 0;
+            k.base = tracker_->pose(c);
             SetState(c, CalibState::kBumped, trigger, t_us);
           } else {
+            tracker_->SetCameraEnabled(c, true);
             SetState(c, CalibState::kOk, trigger, t_us);
           }
           changed = true;
         }
         break;
       case CalibState::kBumped:
-        k.pairs.insert(k.pairs.end(), new_pairs.begin(), new_pairs.end());
-        if (k.pairs.size() > kMaxPairs)
-          k.pairs.erase(k.pairs.begin(),
-                        k.pairs.begin() + static_cast<long>(k.pairs.size() - kMaxPairs));
+        AddPairs(&k, new_pairs);
         if (since >= std::llround(opt_.collect_s * fps) &&
-            static_cast<int>(k.pairs.size()) >= opt_.min_resection_points) {
-          Recover(c, trigger, t_us);
-          changed = changed || st.state != CalibState::kBumped;
+            static_cast<int>(k.pairs.size()) >= opt_.min_resection_points && Recover(c, false)) {
+          SetState(c, CalibState::kRecovering, trigger, t_us);
+          changed = true;
         }
         break;
       case CalibState::kRecovering:
         accumulate();
+        AddPairs(&k, new_pairs);
         if (since >= std::llround(opt_.verify_s * fps) && k.n >= kMinDecisionSamples) {
           if (Significant(k)) {
+            // Still off: back to collecting (the pairs so far stay: the camera has not moved).
             k.shift = k.sum_r / static_cast<double>(k.n);
-            k.pairs.clear();
             SetState(c, CalibState::kBumped, trigger, t_us);
           } else {
+            Recover(c, true);  // the final fit on all the pairs (else the verified pose stands)
+            k.settle_until = trigger + std::llround(opt_.settle_s * fps);
             tracker_->SetCameraEnabled(c, true);
             SetState(c, CalibState::kOk, trigger, t_us);
-            // The new generation of the calibration.
-            CameraCalibration& cc = calib_.cameras[c];
-            cc.cam_from_world = tracker_->pose(c);
-            const Eigen::Matrix3d Rt = cc.cam_from_world.R().transpose();
-            const Eigen::Matrix3d cov_c = Rt * st.recovered_cov.bottomRightCorner<3, 3>() * Rt.transpose();
-            cc.position_std = cov_c.diagonal().cwiseMax(0).cwiseSqrt();
-            changed_.push_back(c);
-            generation_++;
-            if (on_change) on_change(calib_, changed_, trigger, t_us);
-            changed_.clear();
+            CommitPose(c, trigger, t_us);
           }
           changed = true;
         }
@@ -378,6 +430,25 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
       case CalibState::kUnused:
         break;
     }
+  }
+  // A camera whose pose changed biases the points it takes part in, and so
+  // the other cameras' residuals: of the cameras alarming in a frame only the
+  // strongest goes to suspect (and out of triangulation at once); the
+  // others' CUSUMs restart (a second moved camera alarms again, unbiased).
+  if (alarm >= 0) {
+    for (int c = 0; c < M; ++c)
+      if (cams_status_[c].state == CalibState::kOk && c != alarm)
+        cams_status_[c].cusum_offset = cams_status_[c].cusum_scale = 0;
+    tracker_->SetCameraEnabled(alarm, false);
+    SetState(alarm, CalibState::kSuspect, trigger, t_us);
+    Cam& k = cams_[alarm];
+    for (const Sample& s : alarm_samples) {
+      k.n++;
+      k.sum_w += s.w;
+      k.sum_r += s.r;
+      k.sum_w2 += s.w.squaredNorm();
+    }
+    changed = true;
   }
   if (sigma_ <= 0) {
     learn_frames_++;

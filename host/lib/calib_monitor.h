@@ -34,20 +34,30 @@
 // lowers the ratios, so the bound holds. At the defaults (1e-3 per camera and
 // hour at 100 Hz) h = 20.4 and 22.5.
 //
-// States. ok -> suspect when a CUSUM crosses h. suspect: after confirm_s of
+// States. ok -> suspect when a CUSUM crosses h (of the cameras crossing in
+// one frame the one furthest above its h: a moved camera biases the points it
+// is in, and so the others' residuals; theirs restart). A suspect camera is
+// excluded from matching and triangulation at once (Tracker::
+// SetCameraEnabled) until it is ok again. suspect: after confirm_s of
 // samples the window since the alarm is tested at p = 1e-6 (mean offset:
 // |sum w|^2 / N > 2 ln 1e6; RMS: (sum |w|^2 - 2N) / sqrt(4N) > 4.75): either
-// significant -> bumped, else back to ok (a transient). bumped: the camera is
-// excluded from matching and triangulation (Tracker::SetCameraEnabled); its
+// significant -> bumped, else back to ok (a transient). bumped: its
 // blobs are paired with the projections of the markers the others fix,
 // shifted by the alarm window's mean offset; after collect_s with
 // >= min_resection_points pairs the camera is re-estimated (ResectCamera,
 // then RefineCameraPose with its 6x6 covariance, host/lib/resection.h) and
-// set in the tracker (still excluded) -> recovering. recovering: after
-// verify_s the residuals with the new pose get the same tests: none
-// significant -> ok (the camera is used again, and the calibration's new
+// set in the tracker (still excluded) -> recovering. recovering: pairs are
+// still gathered; after verify_s the residuals with the new pose get the same
+// tests: none significant -> the pose refitted on all the pairs (at most the
+// latest 1000) -> ok (the camera is used again, and the calibration's new
 // generation is reported through on_change), else -> bumped again from the
-// new pose. Several cameras go through this independently as long as the
+// new pose, the pairs kept. Back in ok the camera's pairs (now leave-one-out)
+// are still gathered for settle_s and the pose refitted once more on all of
+// them (the markers have covered more of the image): a second generation;
+// a CUSUM alarm while settling refits the pose at once instead of flagging.
+// The pairs are a uniform sample (reservoir) of at most 1000 since the bump.
+// On any alarm the other ok cameras' CUSUMs restart (their recent residuals
+// were biased by the moved camera). Several cameras go through this independently as long as the
 // others still triangulate the markers (>= 2 cameras).
 #pragma once
 
@@ -75,8 +85,9 @@ struct CalibMonitorOptions {
   double design_theta = 4.0;            // the CUSUMs' alternative (see above)
   double window_s = 1.0;                // sliding window of the reported RMS and offset
   double confirm_s = 0.5;               // suspect: samples gathered before the decision
-  double collect_s = 0.5;               // bumped: pairs gathered before the re-estimation
-  double verify_s = 0.5;                // recovering: residuals checked before ok
+  double collect_s = 1.0;               // bumped: pairs gathered before the re-estimation
+  double verify_s = 1.0;                // recovering: residuals checked before ok
+  double settle_s = 3.0;                // ok after a recovery: refitted once more after this
   double learn_s = 2.0;                 // sigma learnt over this when unknown
   double search_gate_px = 30;           // a camera's blob is searched this far from a projection
   int min_resection_points = 40;        // pairs needed to re-estimate a camera
@@ -167,8 +178,11 @@ class CalibMonitor {
     Eigen::Vector2d sum_w = Eigen::Vector2d::Zero(), sum_r = Eigen::Vector2d::Zero();
     double sum_w2 = 0;
     Eigen::Vector2d shift = Eigen::Vector2d::Zero();  // expected residual (bumped: the alarm's)
-    std::vector<Pair> pairs;                          // bumped: for the re-estimation
-    int64_t collect_frames = 0;
+    std::vector<Pair> pairs;                          // bumped, recovering: for the re-estimation
+    Rigid3d base;              // the pose before the bump (the correction is against it)
+    int64_t seen = 0;          // pairs offered since the bump (the reservoir's count)
+    uint64_t lcg = 1;          // the reservoir's generator (deterministic)
+    int64_t settle_until = 0;  // ok after a recovery: pairs gathered until this trigger
   };
 
   void Residuals(int c, const TrackFrame& frame, const std::vector<uint8_t>& present,
@@ -180,7 +194,11 @@ class CalibMonitor {
                   const std::vector<Eigen::Vector2d>& others) const;
   bool Significant(const Cam& k) const;
   void SetState(int c, CalibState s, int64_t trigger, int64_t t_us);
-  void Recover(int c, int64_t trigger, int64_t t_us);
+  // Re-estimates camera c from its pairs (refit: from its current pose,
+  // without RANSAC) and sets it in the tracker; false when that failed.
+  bool Recover(int c, bool refit);
+  void CommitPose(int c, int64_t trigger, int64_t t_us);
+  void AddPairs(Cam* k, const std::vector<Pair>& pairs);
   void Learn(const std::vector<double>& q);
 
   Tracker* tracker_;

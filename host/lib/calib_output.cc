@@ -74,8 +74,8 @@ int NextCalibrationNumber(const std::string& dir) {
 }
 
 bool WriteCalibrationGeneration(const std::string& dir, const CalibrationResult& calib,
-                                int64_t t_realtime_us, const std::vector<int>& changed,
-                                int* number, std::string* path, std::string* error) {
+                                int64_t t_realtime_us, const std::vector<int>& changed, int* number,
+                                std::string* path, std::string* error) {
   int k = std::max(*number, 1);
   char name[64];
   for (;; ++k) {
@@ -103,8 +103,8 @@ std::string CalibHistoryText(const CalibMonitor& monitor, int64_t t0_us) {
   std::string out;
   char buf[256];
   for (const CalibEvent& e : monitor.history()) {
-    int n = std::snprintf(buf, sizeof buf, "  cam%d %s -> %s at trigger %lld (t %+.2f s)",
-                          e.camera, CalibStateName(e.from), CalibStateName(e.to),
+    int n = std::snprintf(buf, sizeof buf, "  cam%d %s -> %s at trigger %lld (t %+.2f s)", e.camera,
+                          CalibStateName(e.from), CalibStateName(e.to),
                           static_cast<long long>(e.trigger),
                           static_cast<double>(e.t_us - t0_us) * 1e-6);
     if (e.to == CalibState::kRecovering && n > 0 && n < static_cast<int>(sizeof buf))

@@ -30,8 +30,8 @@ int NextCalibrationNumber(const std::string& dir);
 // atomically, never over an existing file (the number goes up until a free
 // one); *number and *path get what was written.
 bool WriteCalibrationGeneration(const std::string& dir, const CalibrationResult& calib,
-                                int64_t t_realtime_us, const std::vector<int>& changed,
-                                int* number, std::string* path, std::string* error);
+                                int64_t t_realtime_us, const std::vector<int>& changed, int* number,
+                                std::string* path, std::string* error);
 
 // The state changes as text, one line each ("  cam3 ok -> suspect at trigger
 // 512 (t +5.12 s)", "... -> recovering (correction 0.498 deg, 5.1 mm)").

@@ -119,7 +119,8 @@ bool RefineCameraPose(const Camera& camera, const std::vector<Eigen::Vector3d>& 
     const Eigen::Matrix<double, 6, 1> step = -H.ldlt().solve(g);
     if (!step.allFinite()) return false;
     const Eigen::Vector3d w = step.head<3>();
-    const Eigen::Quaterniond dq(Eigen::AngleAxisd(w.norm(), w.norm() > 0 ? Eigen::Vector3d(w.normalized()) : Eigen::Vector3d::UnitX()));
+    const Eigen::Quaterniond dq(Eigen::AngleAxisd(
+        w.norm(), w.norm() > 0 ? Eigen::Vector3d(w.normalized()) : Eigen::Vector3d::UnitX()));
     pose = Rigid3d(dq * pose.rotation, dq * pose.translation + step.tail<3>());
     if (step.norm() < 1e-12) it = kIterations - 1;  // converged: evaluate once more
   }

@@ -32,8 +32,9 @@ struct Rng {
 // A frame's blobs from its markers' world positions (f->markers): per camera
 // the visible, not hidden, not lost markers, merged when too close, with
 // noise; spurious blobs; shuffled and capped like an edge's list.
-void RenderMarkers(const Scene& scene, const RigidBodyOptions& options,
-                   const std::vector<uint8_t>& hidden, Rng* r, RigidBodyFrame* fp) {
+void RenderMarkers(const Scene& scene, const SceneProjector& proj,
+                   const RigidBodyOptions& options, const std::vector<uint8_t>& hidden, Rng* r,
+                   RigidBodyFrame* fp) {
   std::mt19937_64& rng = r->engine;
   std::normal_distribution<double>& gauss = r->gauss;
   std::uniform_real_distribution<double>& unif = r->unif;
@@ -54,7 +55,7 @@ void RenderMarkers(const Scene& scene, const RigidBodyOptions& options,
     for (size_t m = 0; m < f.markers.size(); ++m) {
       if (m < hidden.size() && hidden[m]) continue;
       Eigen::Vector2d p;
-      if (!ProjectVisibleAt(scene, c, f.trigger, f.markers[m], &p)) continue;
+      if (!proj.ProjectAt(c, f.trigger, f.markers[m], &p)) continue;
       if (options.drop_rate > 0 && unif(rng) < options.drop_rate) continue;
       uv.push_back(p);
       label.push_back(static_cast<int>(m));
@@ -149,12 +150,13 @@ bool SimulateRigidBody(const Scene& scene, const RigidBodyOptions& options, Rigi
   run->markers_in_body = body;
   run->frames.assign(static_cast<size_t>(options.num_frames), RigidBodyFrame());
   Rng rng(options.seed);
+  const SceneProjector proj(scene);
   for (int k = 0; k < options.num_frames; ++k) {
     RigidBodyFrame& f = run->frames[k];
     f.trigger = k;
     f.world_from_body = RigidBodyPoseAt(scene, options, k);
     for (const Eigen::Vector3d& p : body) f.markers.push_back(f.world_from_body * p);
-    RenderMarkers(scene, options, {}, &rng, &f);
+    RenderMarkers(scene, proj, options, {}, &rng, &f);
   }
   return true;
 }
@@ -381,6 +383,7 @@ bool SimulateBodies(const Scene& scene, const BodiesOptions& options, RigidBodyR
   const size_t nm = run->marker_body.size();
   run->frames.assign(static_cast<size_t>(base.num_frames), RigidBodyFrame());
   Rng rng(base.seed);
+  const SceneProjector proj(scene);
   // Occlusion episodes: each marker hidden from every camera for windows of
   // 15 frames (phase per marker), a window with probability `occlusion`.
   std::vector<std::vector<uint8_t>> hidden(static_cast<size_t>(base.num_frames),
@@ -406,7 +409,7 @@ bool SimulateBodies(const Scene& scene, const BodiesOptions& options, RigidBodyR
     for (size_t m = 0; m < nm; ++m)
       f.markers.push_back(f.body_poses[run->marker_body[m]] *
                           run->layouts[run->marker_body[m]][run->marker_index[m]]);
-    RenderMarkers(scene, base, hidden[k], &rng, &f);
+    RenderMarkers(scene, proj, base, hidden[k], &rng, &f);
   }
   return true;
 }

@@ -454,6 +454,16 @@ bool SceneProjector::Project(int camera, const Eigen::Vector3d& p_world,
   return ProjectCached(*impl_->scene, impl_->caches[camera], p_world, uv, nullptr);
 }
 
+bool SceneProjector::ProjectAt(int camera, int64_t trigger, const Eigen::Vector3d& p_world,
+                               Eigen::Vector2d* uv) const {
+  if (camera < 0 || camera >= static_cast<int>(impl_->caches.size())) return false;
+  if (impl_->scene->camera_motions.empty())
+    return ProjectCached(*impl_->scene, impl_->caches[camera], p_world, uv, nullptr);
+  CamCache c = impl_->caches[camera];
+  SetCachePose(&c, CameraPoseAt(*impl_->scene, camera, trigger));
+  return ProjectCached(*impl_->scene, c, p_world, uv, nullptr);
+}
+
 FrameTiming TimingOf(const Scene& scene, int camera, int64_t frame) {
   const Imperfections& imp = scene.imperfections;
   const uint64_t cam = static_cast<uint64_t>(camera);

@@ -224,6 +224,9 @@ class SceneProjector {
   SceneProjector(const SceneProjector&) = delete;
   SceneProjector& operator=(const SceneProjector&) = delete;
   bool Project(int camera, const Eigen::Vector3d& p_world, Eigen::Vector2d* uv) const;
+  // ... with the camera where it is at `trigger` (CameraPoseAt).
+  bool ProjectAt(int camera, int64_t trigger, const Eigen::Vector3d& p_world,
+                 Eigen::Vector2d* uv) const;
 
  private:
   struct Impl;
