@@ -40,3 +40,6 @@ FUZZ_OBJS_fuzz_event_log := $(call objs_of,host/lib/event_log.cc)
 
 FUZZ_OBJS_fuzz_rigid_body := $(PROTO_OBJS)
 FUZZ_LIBS_fuzz_rigid_body := $(LCM_LIBS)
+
+FUZZ_OBJS_fuzz_calib_status := $(PROTO_OBJS)
+FUZZ_LIBS_fuzz_calib_status := $(LCM_LIBS)
