@@ -18,6 +18,7 @@ constexpr double kClip = 4.0;  // whitened residuals are clipped to this norm
 const double kOffsetChi2 = 2 * std::log(1e6);  // chi^2(2) upper 1e-6 point
 constexpr double kScaleZ = 4.75;               // normal upper 1e-6 point
 constexpr int kMinDecisionSamples = 10;
+constexpr int kLooBudget = 24;  // leave-one-out triangulations per frame (all cameras)
 constexpr size_t kMaxPairs = 1000;  // pairs kept for the re-estimation (a uniform sample)
 constexpr size_t kRansacPairs = 300;
 
@@ -100,7 +101,7 @@ int CalibMonitor::NearestBlob(int c, const Eigen::Vector2d& pred,
 }
 
 void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<uint8_t>& present,
-                             const std::vector<std::vector<Eigen::Vector2d>>& uv,
+                             const std::vector<std::vector<Eigen::Vector2d>>& uv, int max_loo,
                              std::vector<Sample>* out, std::vector<Pair>* pairs) {
   out->clear();
   if (c >= static_cast<int>(present.size()) || !present[c] || c >= static_cast<int>(uv.size()))
@@ -114,14 +115,22 @@ void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<u
   }
   std::vector<PointObservation> obs;
   std::vector<int> kept;
-  for (const TrackedMarker& m : frame.markers) {
+  // The leave-one-out triangulations are the cost: at most max_loo per
+  // camera and frame, starting at a marker that rotates with the trigger.
+  int loo = 0;
+  const size_t nm = frame.markers.size();
+  const size_t first = nm ? static_cast<size_t>(frame.trigger + c) % nm : 0;
+  for (size_t mi = 0; mi < nm; ++mi) {
+    const TrackedMarker& m = frame.markers[(first + mi) % nm];
     if (static_cast<int>(out->size()) >= kMaxSamples && !pairs) break;
     const auto it = std::find(m.cameras.begin(), m.cameras.end(), c);
     Sample s;
     if (it != m.cameras.end()) {
       // c took part: the point again without it.
-      if (m.cameras.size() < 3 || (static_cast<int>(out->size()) >= kMaxSamples && !pairs))
+      if (m.cameras.size() < 3 || loo >= max_loo ||
+          (static_cast<int>(out->size()) >= kMaxSamples && !pairs))
         continue;
+      loo++;
       obs.clear();
       for (size_t k = 0; k < m.cameras.size(); ++k) {
         if (m.cameras[k] == c) continue;
@@ -302,6 +311,9 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
   bool changed = false;
   std::vector<Sample> samples;
   std::vector<Pair> new_pairs;
+  int cameras_on = 0;
+  for (int c = 0; c < M; ++c) cameras_on += cams_status_[c].state != CalibState::kUnused;
+  const int max_loo = std::max(1, kLooBudget / std::max(1, cameras_on));
   int alarm = -1;
   double alarm_score = 0;
   std::vector<Sample> alarm_samples;
@@ -312,7 +324,7 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
     const bool bumped = st.state == CalibState::kBumped || st.state == CalibState::kRecovering ||
                         (st.state == CalibState::kOk && k.settle_until > trigger);
     new_pairs.clear();
-    Residuals(c, frame, present, uv, &samples, bumped ? &new_pairs : nullptr);
+    Residuals(c, frame, present, uv, max_loo, &samples, bumped ? &new_pairs : nullptr);
     // The window of the reported statistics.
     WindowFrame wf{trigger, 0, Eigen::Vector2d::Zero(), 0};
     for (const Sample& s : samples) {

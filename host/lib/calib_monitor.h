@@ -5,7 +5,9 @@
 //
 // Residuals (leave-one-out). For every output marker and every camera c:
 // when c took part, the point is triangulated again without c
-// (Tracker::Triangulate, the one triangulation) if >= 2 others remain; when
+// (Tracker::Triangulate, the one triangulation) if >= 2 others remain (at
+// most 24 such triangulations per frame over all cameras, the markers taken
+// in an order rotating with the trigger: the monitor's cost bound); when
 // c did not take part (its blob was gated out, or c is excluded), the
 // marker's point is used as is and c's blob is searched around the point's
 // projection (nearest within search_gate_px, mutual nearest, and the second
@@ -186,8 +188,8 @@ class CalibMonitor {
   };
 
   void Residuals(int c, const TrackFrame& frame, const std::vector<uint8_t>& present,
-                 const std::vector<std::vector<Eigen::Vector2d>>& uv, std::vector<Sample>* out,
-                 std::vector<Pair>* pairs);
+                 const std::vector<std::vector<Eigen::Vector2d>>& uv, int max_loo,
+                 std::vector<Sample>* out, std::vector<Pair>* pairs);
   bool Whiten(int c, const Eigen::Vector3d& X, const Eigen::Matrix3d& cov,
               const Eigen::Vector2d& uv, Sample* s) const;
   int NearestBlob(int c, const Eigen::Vector2d& pred, const std::vector<Eigen::Vector2d>& blobs,

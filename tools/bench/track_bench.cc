@@ -129,13 +129,31 @@ int main() {
   // each trigger's latency is its smallest over the runs, which removes
   // preemption by other processes but keeps every frame's own cost. The raw
   // figures over all runs and the thread CPU time are printed too.
+  // The calibration monitor (host/lib/calib_monitor.h) runs after the frame
+  // is published: with it on, the publish latency and the time until the
+  // last message's processing is done (monitor included) are timed too.
+  vsn::CalibrationResult calib;
+  calib.num_cameras = M;
+  calib.usable = true;
+  calib.sigma_px = 0.2;
+  for (int c = 0; c < M; ++c) {
+    vsn::CameraCalibration cc;
+    cc.calibrated = true;
+    cc.camera = cams[c];
+    cc.cam_from_world = poses[c];
+    calib.cameras.push_back(cc);
+  }
   const int kRuns = 5;
   std::vector<double> best(kFrames, 1e30), raw, cpu, decode;
+  std::vector<double> best_mon(kFrames, 1e30), done_off(kFrames, 1e30), done_mon(kFrames, 1e30);
+  size_t alarms = 0;
   int64_t markers_out = 0, published = 0;
-  for (int rep = 0; rep < kRuns; ++rep) {
+  for (int rep = 0; rep < 2 * kRuns; ++rep) {
+    const bool mon = rep >= kRuns;
     TrackStreamOptions opt;
     opt.sync.frame_period_us = 10000;
     TrackStream stream(cams, poses, std::vector<bool>(M, true), opt);
+    if (mon) stream.EnableMonitor(calib, vsn::CalibMonitorOptions());
     lcm_t* lcm = lcm_create("memq://");
     if (!lcm) {
       std::fprintf(stderr, "track_bench: cannot create memq:// LCM\n");
@@ -181,12 +199,20 @@ int main() {
         }
         stream.Add(frame);
       }
+      const Clock::time_point t_done = Clock::now();
       if (t_pub == Clock::time_point()) continue;  // not handed out at the last message
       const double us = Us(t_last, t_pub);
+      std::vector<double>& done = mon ? done_mon : done_off;
+      done[k] = std::min(done[k], Us(t_last, t_done));
+      if (mon) {
+        best_mon[k] = std::min(best_mon[k], us);
+        continue;
+      }
       best[k] = std::min(best[k], us);
       raw.push_back(us);
       cpu.push_back(cpu_pub - cpu_last);
     }
+    if (mon && stream.monitor()) alarms += stream.monitor()->history().size();
     stream.Flush();
     lcm_destroy(lcm);
   }
@@ -198,9 +224,19 @@ int main() {
                        [](double x, double y) { return (x < 1e29 ? x : 0) < (y < 1e29 ? y : 0); }) -
       best.begin());
 
+  const auto timed = [](const std::vector<double>& v) {
+    std::vector<double> out;
+    for (double x : v)
+      if (x < 1e29) out.push_back(x);
+    return out;
+  };
+  const std::vector<double> lat_mon = timed(best_mon), d_off = timed(done_off),
+                            d_mon = timed(done_mon);
   const double med = Percentile(latency, 0.5), p99 = Percentile(latency, 0.99),
                mx = Percentile(latency, 1.0), dec = Percentile(decode, 0.5);
-  const bool pass = latency.size() > kFrames * 0.9 && med < 1000 && p99 < 5000;
+  const double med_mon = Percentile(d_mon, 0.5), p99_mon = Percentile(d_mon, 0.99);
+  const bool pass = latency.size() > kFrames * 0.9 && med < 1000 && p99 < 5000 &&
+                    med_mon < 1000 && p99_mon < 5000 && alarms == 0;
   std::printf(
       "track_bench: %d cameras x %d markers, %d triggers at 100 Hz, %.1f blobs per message, %.2f "
       "markers out per frame\n",
@@ -213,6 +249,14 @@ int main() {
               Percentile(raw, 0.5), Percentile(raw, 0.99), Percentile(raw, 1.0));
   std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "  thread CPU time (all runs)",
               Percentile(cpu, 0.5), Percentile(cpu, 0.99), Percentile(cpu, 1.0));
+  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "monitoring off: last message -> processing done",
+              Percentile(d_off, 0.5), Percentile(d_off, 0.99), Percentile(d_off, 1.0));
+  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "monitoring on: last message -> published frame",
+              Percentile(lat_mon, 0.5), Percentile(lat_mon, 0.99), Percentile(lat_mon, 1.0));
+  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "monitoring on: last message -> processing done",
+              med_mon, p99_mon, Percentile(d_mon, 1.0));
+  std::printf("monitoring: %zu state changes over %d runs (no camera moved: 0 expected)\n", alarms,
+              kRuns);
   std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "baseline: validate + decode the 8 messages",
               dec, Percentile(decode, 0.99), Percentile(decode, 1.0));
   std::printf("slowest trigger: %d (%.1f us)\n", slowest, best[slowest]);
@@ -234,10 +278,12 @@ int main() {
                "  \"latency_max_us\": %.2f,\n  \"raw_latency_median_us\": %.2f,\n"
                "  \"raw_latency_p99_us\": %.2f,\n  \"cpu_latency_p99_us\": %.2f,\n"
                "  \"runs\": %d,\n  \"baseline_decode_median_us\": %.2f,\n"
+               "  \"monitor_done_median_us\": %.2f,\n  \"monitor_done_p99_us\": %.2f,\n"
+               "  \"monitor_state_changes\": %zu,\n"
                "  \"target_median_us\": 1000,\n  \"target_p99_us\": 5000,\n  \"met\": %s\n}\n",
                M, kMarkers, latency.size(), static_cast<double>(markers_out) / kFrames, med, p99,
                mx, Percentile(raw, 0.5), Percentile(raw, 0.99), Percentile(cpu, 0.99), kRuns, dec,
-               pass ? "true" : "false");
+               med_mon, p99_mon, alarms, pass ? "true" : "false");
   std::fclose(f);
   return pass ? 0 : 1;
 }
