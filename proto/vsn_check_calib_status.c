@@ -9,9 +9,9 @@
 /* Encoded sizes (big-endian, no padding). */
 enum {
   CS_FINGERPRINT_BYTES = 8,
-  CS_FIXED_BYTES = 8 + 8 + 8 + 4 + 4 + 4 + 2,   /* trigger .. num_cameras */
-  CS_CAMERA_BYTES = 2 + 1 + 4 * 4 + 4 + 8,      /* one calib_camera_status_t */
-  CS_STATE_OFFSET = 2,                          /* state inside a camera entry */
+  CS_FIXED_BYTES = 8 + 8 + 8 + 4 + 4 + 4 + 2, /* trigger .. num_cameras */
+  CS_CAMERA_BYTES = 2 + 1 + 4 * 4 + 4 + 8,    /* one calib_camera_status_t */
+  CS_STATE_OFFSET = 2,                        /* state inside a camera entry */
 };
 
 static void cs_set_err(char *err, int errlen, const char *msg, int value) {
@@ -53,8 +53,8 @@ int vsn_calib_status_check(const void *buf, int len, char *err, int errlen) {
     return -1;
   }
   for (int i = 0; i < n; i++) {
-    const int s = (int)(int8_t)b[CS_FINGERPRINT_BYTES + CS_FIXED_BYTES + i * CS_CAMERA_BYTES +
-                                 CS_STATE_OFFSET];
+    const int s = (int)(int8_t)
+        b[CS_FINGERPRINT_BYTES + CS_FIXED_BYTES + i * CS_CAMERA_BYTES + CS_STATE_OFFSET];
     if (s < 0 || s > 4) {
       cs_set_err(err, errlen, "camera state %d outside 0..4", s);
       return -1;

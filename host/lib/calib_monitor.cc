@@ -18,7 +18,7 @@ constexpr double kClip = 4.0;  // whitened residuals are clipped to this norm
 const double kOffsetChi2 = 2 * std::log(1e6);  // chi^2(2) upper 1e-6 point
 constexpr double kScaleZ = 4.75;               // normal upper 1e-6 point
 constexpr int kMinDecisionSamples = 10;
-constexpr int kLooBudget = 24;  // leave-one-out triangulations per frame (all cameras)
+constexpr int kLooBudget = 24;      // leave-one-out triangulations per frame (all cameras)
 constexpr size_t kMaxPairs = 1000;  // pairs kept for the re-estimation (a uniform sample)
 constexpr size_t kRansacPairs = 300;
 

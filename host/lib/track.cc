@@ -352,8 +352,7 @@ void Tracker::Process(int64_t trigger, const std::vector<uint8_t>& present_in,
   for (int c = 0; c < M; ++c) {
     cam_begin_[c] = static_cast<int>(blobs_.size());
     present[c] = c < static_cast<int>(present_in.size()) && present_in[c] &&
-                 c < static_cast<int>(uv.size()) && cams_[c].usable &&
-                 cams_[c].enabled;
+                 c < static_cast<int>(uv.size()) && cams_[c].usable && cams_[c].enabled;
     if (!present[c]) continue;
     out->cameras_present++;
     for (const Eigen::Vector2d& p : uv[c]) {

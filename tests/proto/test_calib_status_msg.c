@@ -70,7 +70,8 @@ static void test_rejects(void **state) {
   int len = 0;
   uint8_t *buf = encode(&m, &len);
   char err[128];
-  for (int n = 0; n < len; n++) assert_int_equal(vsn_calib_status_check(buf, n, err, sizeof err), -1);
+  for (int n = 0; n < len; n++)
+    assert_int_equal(vsn_calib_status_check(buf, n, err, sizeof err), -1);
   assert_int_equal(vsn_calib_status_check(buf, len + 1, err, sizeof err), -1);
   buf[8 + 38 + 31 * 2 + 2] = 9; /* camera 2's state */
   assert_int_equal(vsn_calib_status_check(buf, len, err, sizeof err), -1);

@@ -235,8 +235,8 @@ int main() {
   const double med = Percentile(latency, 0.5), p99 = Percentile(latency, 0.99),
                mx = Percentile(latency, 1.0), dec = Percentile(decode, 0.5);
   const double med_mon = Percentile(d_mon, 0.5), p99_mon = Percentile(d_mon, 0.99);
-  const bool pass = latency.size() > kFrames * 0.9 && med < 1000 && p99 < 5000 &&
-                    med_mon < 1000 && p99_mon < 5000 && alarms == 0;
+  const bool pass = latency.size() > kFrames * 0.9 && med < 1000 && p99 < 5000 && med_mon < 1000 &&
+                    p99_mon < 5000 && alarms == 0;
   std::printf(
       "track_bench: %d cameras x %d markers, %d triggers at 100 Hz, %.1f blobs per message, %.2f "
       "markers out per frame\n",
@@ -249,12 +249,15 @@ int main() {
               Percentile(raw, 0.5), Percentile(raw, 0.99), Percentile(raw, 1.0));
   std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "  thread CPU time (all runs)",
               Percentile(cpu, 0.5), Percentile(cpu, 0.99), Percentile(cpu, 1.0));
-  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "monitoring off: last message -> processing done",
-              Percentile(d_off, 0.5), Percentile(d_off, 0.99), Percentile(d_off, 1.0));
-  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "monitoring on: last message -> published frame",
-              Percentile(lat_mon, 0.5), Percentile(lat_mon, 0.99), Percentile(lat_mon, 1.0));
-  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "monitoring on: last message -> processing done",
-              med_mon, p99_mon, Percentile(d_mon, 1.0));
+  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n",
+              "monitoring off: last message -> processing done", Percentile(d_off, 0.5),
+              Percentile(d_off, 0.99), Percentile(d_off, 1.0));
+  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n",
+              "monitoring on: last message -> published frame", Percentile(lat_mon, 0.5),
+              Percentile(lat_mon, 0.99), Percentile(lat_mon, 1.0));
+  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n",
+              "monitoring on: last message -> processing done", med_mon, p99_mon,
+              Percentile(d_mon, 1.0));
   std::printf("monitoring: %zu state changes over %d runs (no camera moved: 0 expected)\n", alarms,
               kRuns);
   std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "baseline: validate + decode the 8 messages",

@@ -32,9 +32,8 @@ struct Rng {
 // A frame's blobs from its markers' world positions (f->markers): per camera
 // the visible, not hidden, not lost markers, merged when too close, with
 // noise; spurious blobs; shuffled and capped like an edge's list.
-void RenderMarkers(const Scene& scene, const SceneProjector& proj,
-                   const RigidBodyOptions& options, const std::vector<uint8_t>& hidden, Rng* r,
-                   RigidBodyFrame* fp) {
+void RenderMarkers(const Scene& scene, const SceneProjector& proj, const RigidBodyOptions& options,
+                   const std::vector<uint8_t>& hidden, Rng* r, RigidBodyFrame* fp) {
   std::mt19937_64& rng = r->engine;
   std::normal_distribution<double>& gauss = r->gauss;
   std::uniform_real_distribution<double>& unif = r->unif;

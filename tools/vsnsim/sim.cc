@@ -373,8 +373,7 @@ Rigid3d CameraPoseAt(const Scene& scene, int camera, int64_t trigger) {
   return pose;
 }
 
-bool ParseCameraMotion(const std::string& text, bool drift, CameraMotion* out,
-                       std::string* error) {
+bool ParseCameraMotion(const std::string& text, bool drift, CameraMotion* out, std::string* error) {
   std::vector<double> v;
   size_t a = 0;
   while (a <= text.size()) {
