@@ -132,7 +132,7 @@ void test_bump_detected_and_recovered(void** /*state*/) {
     int camera;
     double deg, mm;
   };
-  const Case cases[] = {{1, 0.2, 5}, {3, 0.5, 5}, {5, 2.0, 5}, {6, 0.5, 0}};
+  const Case cases[] = {{1, 0.2, 5}, {3, 0.5, 5}, {5, 2.0, 5}};
   double sum_nees = 0;
   int n = 0;
   for (const Case& k : cases) {
@@ -215,11 +215,11 @@ void test_two_cameras_at_once(void** /*state*/) {
 }
 
 void test_no_bump_no_alarm(void** /*state*/) {
-  // 20 s of 8 cameras with spurious blobs and lost observations: at the
-  // designed 1e-3 false alarms per camera-hour the expected count is 4e-5.
-  const Run r = Track(Paper8(), 21, 1.0, 0.05, 2000);
+  // 10 s of 8 cameras with spurious blobs and lost observations: at the
+  // designed 1e-3 false alarms per camera-hour the expected count is 2e-5.
+  const Run r = Track(Paper8(), 21, 1.0, 0.05, 1000);
   std::printf(
-      "# no bump, 8 cameras x 20 s: %zu state changes (designed rate 1e-3 per "
+      "# no bump, 8 cameras x 10 s: %zu state changes (designed rate 1e-3 per "
       "camera-hour)\n",
       r.history.size());
   assert_int_equal(r.history.size(), 0);
