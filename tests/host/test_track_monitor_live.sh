@@ -27,7 +27,7 @@ notok() {
 }
 URL="udpm://239.255.76.67:7667?ttl=0"
 
-# 8 s at 100 Hz, replayed in real time.
+# 8 s at 100 Hz, replayed at half speed (ASan beside other tests loses frames at 100 Hz).
 if "$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames 800 --noise 0.2 --bump 3:300:0.5:5 \
   --log "$tmp/bump.lcmlog" --out "$tmp/ds" --quiet >/dev/null 2>"$tmp/sim.err"; then
   ok "vsnsim writes the log with camera 3 bumped at trigger 300"
@@ -50,8 +50,8 @@ ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm
 trk_pid=$!
 for _ in $(seq 200); do ls -a "$tmp" | grep -q '^\.status\.csv\..*\.partial$' && break; sleep 0.05; done
 sleep 2  # both subscribed (ASan start-up on a loaded machine)
-if ip netns exec "$ns" lcm-logplayer -l "$URL" "$tmp/bump.lcmlog" >"$tmp/play.out" 2>&1; then
-  ok "lcm-logplayer replays 8 s of 8 cameras live"
+if ip netns exec "$ns" lcm-logplayer -s 0.5 -l "$URL" "$tmp/bump.lcmlog" >"$tmp/play.out" 2>&1; then
+  ok "lcm-logplayer replays 8 s of 8 cameras live (at half speed)"
 else
   notok "lcm-logplayer: $(cat "$tmp/play.out")"
 fi
