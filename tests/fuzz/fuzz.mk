@@ -43,3 +43,5 @@ FUZZ_LIBS_fuzz_rigid_body := $(LCM_LIBS)
 
 FUZZ_OBJS_fuzz_edge_config := $(PROTO_OBJS) $(call objs_of,edge/config.c edge/blobs.c)
 FUZZ_LIBS_fuzz_edge_config := $(LCM_LIBS)
+FUZZ_OBJS_fuzz_calib_status := $(PROTO_OBJS)
+FUZZ_LIBS_fuzz_calib_status := $(LCM_LIBS)

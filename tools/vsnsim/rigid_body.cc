@@ -32,7 +32,7 @@ struct Rng {
 // A frame's blobs from its markers' world positions (f->markers): per camera
 // the visible, not hidden, not lost markers, merged when too close, with
 // noise; spurious blobs; shuffled and capped like an edge's list.
-void RenderMarkers(const Scene& scene, const RigidBodyOptions& options,
+void RenderMarkers(const Scene& scene, const SceneProjector& proj, const RigidBodyOptions& options,
                    const std::vector<uint8_t>& hidden, Rng* r, RigidBodyFrame* fp) {
   std::mt19937_64& rng = r->engine;
   std::normal_distribution<double>& gauss = r->gauss;
@@ -54,7 +54,7 @@ void RenderMarkers(const Scene& scene, const RigidBodyOptions& options,
     for (size_t m = 0; m < f.markers.size(); ++m) {
       if (m < hidden.size() && hidden[m]) continue;
       Eigen::Vector2d p;
-      if (!ProjectVisible(scene, c, f.markers[m], &p)) continue;
+      if (!proj.ProjectAt(c, f.trigger, f.markers[m], &p)) continue;
       if (options.drop_rate > 0 && unif(rng) < options.drop_rate) continue;
       uv.push_back(p);
       label.push_back(static_cast<int>(m));
@@ -149,12 +149,13 @@ bool SimulateRigidBody(const Scene& scene, const RigidBodyOptions& options, Rigi
   run->markers_in_body = body;
   run->frames.assign(static_cast<size_t>(options.num_frames), RigidBodyFrame());
   Rng rng(options.seed);
+  const SceneProjector proj(scene);
   for (int k = 0; k < options.num_frames; ++k) {
     RigidBodyFrame& f = run->frames[k];
     f.trigger = k;
     f.world_from_body = RigidBodyPoseAt(scene, options, k);
     for (const Eigen::Vector3d& p : body) f.markers.push_back(f.world_from_body * p);
-    RenderMarkers(scene, options, {}, &rng, &f);
+    RenderMarkers(scene, proj, options, {}, &rng, &f);
   }
   return true;
 }
@@ -248,6 +249,7 @@ bool WriteTrueCalibration(const std::string& path, const Scene& scene, std::stri
   r.reference_camera = 0;
   r.world_frame = "triangle";
   r.ref_from_world = scene.cameras.empty() ? Rigid3d() : scene.cameras[0].cam_from_world;
+  r.sigma_px = scene.imperfections.pixel_noise;  // the monitor's sigma (issue 18)
   for (const SimCamera& c : scene.cameras) {
     CameraCalibration cc;
     cc.calibrated = true;
@@ -274,6 +276,9 @@ bool RunRigidBody(const Scene& scene, int num_markers, const std::string& log_pa
     if (!MakeDirs(out_dir, error) ||
         !WriteTrueCalibration(out_dir + "/calibration.yaml", scene, error) ||
         !WriteRigidBodyTruth(out_dir + "/rigid_body.csv", run, error))
+      return false;
+    if (!scene.camera_motions.empty() &&
+        !WriteCameraPoses(out_dir + "/camera_poses.csv", scene, o.num_frames, error))
       return false;
   }
   return true;
@@ -377,6 +382,7 @@ bool SimulateBodies(const Scene& scene, const BodiesOptions& options, RigidBodyR
   const size_t nm = run->marker_body.size();
   run->frames.assign(static_cast<size_t>(base.num_frames), RigidBodyFrame());
   Rng rng(base.seed);
+  const SceneProjector proj(scene);
   // Occlusion episodes: each marker hidden from every camera for windows of
   // 15 frames (phase per marker), a window with probability `occlusion`.
   std::vector<std::vector<uint8_t>> hidden(static_cast<size_t>(base.num_frames),
@@ -402,7 +408,7 @@ bool SimulateBodies(const Scene& scene, const BodiesOptions& options, RigidBodyR
     for (size_t m = 0; m < nm; ++m)
       f.markers.push_back(f.body_poses[run->marker_body[m]] *
                           run->layouts[run->marker_body[m]][run->marker_index[m]]);
-    RenderMarkers(scene, base, hidden[k], &rng, &f);
+    RenderMarkers(scene, proj, base, hidden[k], &rng, &f);
   }
   return true;
 }
@@ -435,6 +441,9 @@ bool RunBodies(const Scene& scene, const BodiesOptions& options, const std::stri
   if (!MakeDirs(out_dir, error) ||
       !WriteTrueCalibration(out_dir + "/calibration.yaml", scene, error) ||
       !WriteBodiesTruth(out_dir + "/bodies.csv", run, error))
+    return false;
+  if (!scene.camera_motions.empty() &&
+      !WriteCameraPoses(out_dir + "/camera_poses.csv", scene, options.base.num_frames, error))
     return false;
   AtomicFile mk;
   if (!mk.Open(out_dir + "/body_markers.csv", error)) return false;
