@@ -134,6 +134,31 @@ int Handle(mg_connection* conn, void* data) {
     s->opt.stop->store(true);
     return Reply(conn, 200, "OK", "application/json", "{\"stopping\":true}\n");
   }
+  if (path == "/config") {
+    if (method != "POST")
+      return Reply(conn, 405, "Method Not Allowed", "text/plain", "405: POST only\n",
+                   "Allow: POST\r\n");
+    if (!has_token)
+      return Reply(conn, 403, "Forbidden", "text/plain", "403: settings need the token\n");
+    if (!s->opt.on_config)
+      return Reply(conn, 404, "Not Found", "text/plain", "404: no live cameras to set\n");
+    std::string body;
+    char buf[1024];
+    int n = 0;
+    while (body.size() <= ConsoleServerOptions::kMaxConfigBody &&
+           (n = mg_read(conn, buf, sizeof(buf))) > 0)
+      body.append(buf, static_cast<size_t>(n));
+    if (body.size() > ConsoleServerOptions::kMaxConfigBody)
+      return Reply(conn, 400, "Bad Request", "text/plain",
+                   "400: the body is larger than " +
+                       std::to_string(ConsoleServerOptions::kMaxConfigBody) + " bytes\n");
+    std::string reply;
+    const int status = s->opt.on_config(body, &reply);
+    if (status == 200) return Reply(conn, 200, "OK", "application/json", reply + "\n");
+    const bool bad = status == 400;
+    return Reply(conn, bad ? 400 : 500, bad ? "Bad Request" : "Internal Server Error", "text/plain",
+                 std::to_string(bad ? 400 : 500) + ": " + reply + "\n");
+  }
   if (method != "GET" && method != "HEAD")
     return Reply(conn, 405, "Method Not Allowed", "text/plain", "405: GET only\n",
                  "Allow: GET\r\n");

@@ -1,13 +1,15 @@
 // The HTTP server of the live page (`vsncal capture --http`, `vsncal track
 // --http`), on civetweb: the page at /, the latest state snapshot (JSON) at
-// /state, the same pushed as Server-Sent Events at /events, and POST /stop.
+// /state, the same pushed as Server-Sent Events at /events, POST /stop and
+// POST /config (the cameras' settings, console_config.h).
 //
 // Access. `--http PORT` binds 127.0.0.1; `--http ADDR:PORT` binds ADDR. A
 // random token is made at start and printed in the page's URL
 // (http://ADDR:PORT/?token=...). On a non-loopback address every request
 // without it gets 403; on loopback the page and the state can be read
-// without it. Whatever the address, POST /stop (the only request that
-// changes anything) needs the token: as ?token= or the X-Vsn-Token header.
+// without it. Whatever the address, POST /stop and POST /config (the only
+// requests that change anything) need the token: as ?token= or the
+// X-Vsn-Token header.
 //
 // The producer (capture or track thread) only calls Publish: the new
 // snapshot is swapped in under a mutex held for the swap alone; the server's
@@ -16,6 +18,7 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -36,6 +39,11 @@ struct ConsoleServerOptions {
   std::string page;                   // the HTML served at /
   std::atomic<bool>* stop = nullptr;  // set by POST /stop (null: no stop, 404)
   int threads = 16;                   // civetweb workers (each SSE client holds one)
+  // POST /config: the body (at most kMaxConfigBody bytes) to the HTTP status
+  // and one line of reply (JSON when 200, the reason otherwise). Called on a
+  // server thread. Null: 404.
+  std::function<int(const std::string& body, std::string* reply)> on_config;
+  static constexpr size_t kMaxConfigBody = 4096;
 };
 
 struct ConsoleServerImpl;  // console_server.cc
