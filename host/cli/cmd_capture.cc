@@ -16,6 +16,7 @@
 #include "host/cli/stream_args.h"
 #include "host/lib/args.h"
 #include "host/lib/capture.h"
+#include "host/lib/console_config.h"
 #include "host/lib/console_page.h"
 #include "host/lib/console_server.h"
 #include "host/lib/console_state.h"
@@ -73,10 +74,11 @@ void PrintHelp(FILE* out) {
       "                       must stay below half a frame period) or by the boards'\n"
       "                       realtime clocks (board: boards synchronized by PTP/NTP)\n"
       "  --http [ADDR:]PORT   serve a live page (coverage, trails, vision graph, what is\n"
-      "                       missing, Stop): PORT alone binds 127.0.0.1; ADDR:PORT binds\n"
+      "                       missing, Stop, live: the edges' settings and a form to set\n"
+      "                       them): PORT alone binds 127.0.0.1; ADDR:PORT binds\n"
       "                       ADDR, and every request then needs the token of the URL\n"
-      "                       printed at start (http://ADDR:PORT/?token=...); Stop needs\n"
-      "                       it on any address. PORT 0: any free port\n"
+      "                       printed at start (http://ADDR:PORT/?token=...); Stop and\n"
+      "                       settings need it on any address. PORT 0: any free port\n"
       "  --auto-stop          stop by itself once every camera and the vision graph have\n"
       "                       enough (READY TO CALIBRATE), as Ctrl-C does\n");
 }
@@ -235,6 +237,7 @@ int RunCaptureCommand(int argc, char** argv) {
   const bool tty = isatty(STDOUT_FILENO) != 0;
   // The live page: its snapshot is built here, on the capture thread, and
   // handed to the server threads (console_server.h); nothing waits for them.
+  ConsoleConfigSender config_sender;  // outlives the server, which calls it
   ConsoleServer console;
   CaptureConsoleInfo console_info;
   console_info.live = run.live;
@@ -245,6 +248,18 @@ int RunCaptureCommand(int argc, char** argv) {
     so.address = http_addr;
     so.page = ConsolePage();
     so.stop = &g_stop;
+    // A live capture's page sets the cameras: published on a second lcm_t
+    // of the same URL, from the server's thread (console_config.h).
+    if (run.live) {
+      if (!config_sender.Open(run.url, static_cast<int>(cameras.size()), &error)) {
+        std::fprintf(stderr, "vsncal capture: --http %s: %s\n", http.c_str(), error.c_str());
+        return 1;
+      }
+      so.on_config = [&config_sender](const std::string& body, std::string* reply) {
+        return config_sender.Handle(body, reply);
+      };
+      console_info.settable = true;
+    }
     if (!console.Start(so, &error)) {
       std::fprintf(stderr, "vsncal capture: --http %s: %s\n", http.c_str(), error.c_str());
       return 1;
@@ -258,8 +273,10 @@ int RunCaptureCommand(int argc, char** argv) {
     run.on_refresh = [&](const CapturePipeline& p) {
       const Readiness r = p.Assess();
       if (auto_stop && r.ready) g_stop.store(true);
-      if (!http.empty())
+      if (!http.empty()) {
+        console_info.configs = config_sender.Sent();
         console.Publish(CaptureStateJson(cameras, p.stats(), r, opt, console_info));
+      }
       const int64_t now = LiveClockUs();
       if (quiet || now - last_display < static_cast<int64_t>(display_s * 1e6) - 1000) return;
       last_display = now;
@@ -295,6 +312,8 @@ int RunCaptureCommand(int argc, char** argv) {
     if (http.empty()) return;
     console_info.finished = true;
     console_info.end_message = message;
+    console_info.settable = false;
+    console_info.configs = config_sender.Sent();
     if (written && !triangle)
       console_info.next = "vsncal calibrate " + out_dir + " -o " + out_dir + "/calibration.yaml";
     console.Publish(CaptureStateJson(cameras, stats, ready, opt, console_info));

@@ -169,6 +169,18 @@ std::string CaptureStateJson(const std::vector<Camera>& cameras, const CaptureSt
       j.Key("fps").Num(e.fps, "%.1f");
       j.Key("errors").Int(e.errors);
       j.Key("message").Str(e.message);
+      j.Key("threshold").Int(e.threshold);
+      j.Key("min_area").Int(e.min_area);
+      j.Key("max_area").Int(e.max_area);
+      j.Key("exposure_us").Int(e.exposure_us);
+      j.Key("gain").Num(e.gain);
+      j.Key("frame_rate").Num(e.frame_rate);
+      j.Key("settings").Str(EdgeSettingsText(e));
+      j.Key("config_sequence").Int(e.config_sequence);
+      j.Key("configs_applied").Int(e.configs_applied);
+      j.Key("configs_refused").Int(e.configs_refused);
+      j.Key("configs_malformed").Int(e.configs_malformed);
+      j.Key("refused").Str(e.refused);
       j.Close('}');
     }
     j.Close('}');
@@ -184,6 +196,48 @@ std::string CaptureStateJson(const std::vector<Camera>& cameras, const CaptureSt
   j.Key("graph_components").Int(r.graph_components);
   j.Key("hints").Open('[');
   for (const auto& h : r.hints) j.Str(h);
+  j.Close(']');
+  j.Key("settable").Bool(info.settable);
+  j.Key("configs").Open('[');
+  for (const SentEdgeConfig& sent : info.configs) {
+    j.Open('{');
+    j.Key("camera");
+    if (sent.camera == kAllCameras) {
+      j.Str("all");
+    } else {
+      j.Int(sent.camera);
+    }
+    j.Key("sequence").Int(sent.sequence);
+    j.Key("fields").Str(EdgeConfigFieldNames(sent.fields));
+    j.Key("outcomes").Open('[');
+    for (size_t c = 0; c < s.edges.size(); ++c) {
+      if (sent.camera != kAllCameras && sent.camera != static_cast<int>(c)) continue;
+      const EdgeStatus& e = s.edges[c];
+      if (sent.camera == kAllCameras && !e.seen) continue;
+      j.Open('{');
+      j.Key("camera").Int(static_cast<int64_t>(c));
+      switch (OutcomeOf(e, sent.sequence, sent.fields)) {
+        case EdgeConfigOutcome::kApplied:
+          j.Key("outcome").Str("applied");
+          break;
+        case EdgeConfigOutcome::kRefused:
+          j.Key("outcome").Str("refused");
+          j.Key("refused").Str(EdgeConfigFieldNames(e.refused_fields & sent.fields));
+          j.Key("reason").Str(e.refused);
+          break;
+        case EdgeConfigOutcome::kSuperseded:
+          j.Key("outcome").Str("superseded");
+          break;
+        case EdgeConfigOutcome::kPending:
+        default:
+          j.Key("outcome").Str("pending");
+          break;
+      }
+      j.Close('}');
+    }
+    j.Close(']');
+    j.Close('}');
+  }
   j.Close(']');
   j.Key("output").Str(info.output_dir);
   j.Key("end_message").Str(info.end_message);

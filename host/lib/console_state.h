@@ -13,6 +13,7 @@
 #include "host/lib/body_track.h"
 #include "host/lib/camera.h"
 #include "host/lib/capture.h"
+#include "host/lib/console_config.h"
 #include "host/lib/geometry.h"
 #include "host/lib/sync.h"
 #include "host/lib/track.h"
@@ -21,16 +22,21 @@
 namespace vsn {
 
 struct CaptureConsoleInfo {
-  bool live = true;         // live input (false: a log)
-  bool auto_stop = false;   // capture stops by itself when ready
-  bool finished = false;    // capture has ended (the last snapshot)
-  std::string output_dir;   // the dataset folder
-  std::string end_message;  // when finished: "wrote DIR: ..." or what went wrong
-  std::string next;         // when finished: the command that calibrates it
+  bool live = true;                     // live input (false: a log)
+  bool auto_stop = false;               // capture stops by itself when ready
+  bool finished = false;                // capture has ended (the last snapshot)
+  std::string output_dir;               // the dataset folder
+  std::string end_message;              // when finished: "wrote DIR: ..." or what went wrong
+  std::string next;                     // when finished: the command that calibrates it
+  bool settable = false;                // POST /config sends camera settings (a live capture)
+  std::vector<SentEdgeConfig> configs;  // sent from the page, oldest first
 };
 
 // {"mode":"capture", "ready":..., "cameras":[{cells, trail, counts, clock}],
-//  "pairs":[[i,j,n],...], "hints":[...], ...}
+//  "pairs":[[i,j,n],...], "hints":[...], ...}; per camera "edge" (its
+// vsn.edge_status_t: state, the settings in force) once heard, and "configs":
+// the configs sent from the page with per camera their outcome (edge_config.h
+// OutcomeOf: pending, applied, refused with the edge's reason, superseded).
 std::string CaptureStateJson(const std::vector<Camera>& cameras, const CaptureStats& stats,
                              const Readiness& readiness, const CaptureOptions& options,
                              const CaptureConsoleInfo& info);
