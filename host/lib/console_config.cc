@@ -46,8 +46,12 @@ bool ParseConfigForm(const std::string& body, int num_cameras, int* camera,
     double d = 0;
     auto integer = [&](std::optional<int>* field) {
       if (value.empty()) return true;
-      if (!ParseInt64(value, &i) || i < -(1LL << 31) || i >= (1LL << 31)) {
+      if (!ParseInt64(value, &i)) {
         *error = key + " '" + value + "' is not an integer";
+        return false;
+      }
+      if (i < -(1LL << 31) || i >= (1LL << 31)) {
+        *error = key + " " + value + " is out of range";
         return false;
       }
       *field = static_cast<int>(i);
