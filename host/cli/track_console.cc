@@ -46,7 +46,8 @@ void TrackConsole::Finish(const TrackStream& stream) {
 
 void TrackConsole::Publish(const TrackStream& stream, bool finished) {
   due_ = false;
-  server_.Publish(state_->Json(stream.sync().Cameras(), finished));
+  server_.Publish(state_->Json(stream.sync().Cameras(), finished,
+                               stream.monitor() ? &stream.monitor()->status() : nullptr));
 }
 
 }  // namespace vsn

@@ -295,7 +295,8 @@ bool TrackConsoleState::Due(int64_t now_us, double period_s) {
   return true;
 }
 
-std::string TrackConsoleState::Json(const std::vector<CameraSyncState>& sync, bool finished) {
+std::string TrackConsoleState::Json(const std::vector<CameraSyncState>& sync, bool finished,
+                                    const std::vector<CameraCalibStatus>* calib) {
   vsn::Json j;
   j.Open('{');
   j.Key("mode").Str("track");
@@ -343,6 +344,13 @@ std::string TrackConsoleState::Json(const std::vector<CameraSyncState>& sync, bo
                         : share >= 0.9    ? "ok"
                         : share > 0       ? "gaps"
                                           : "silent");
+    if (calib && c < calib->size()) {  // the calibration monitor: ok/suspect/bumped/recovering
+      const CameraCalibStatus& s = (*calib)[c];
+      j.Key("calib").Str(CalibStateName(s.state));
+      j.Key("rms_px").Num(s.rms_px, "%.3f");
+      j.Key("offset_px").Num(s.offset_px, "%.3f");
+      j.Key("recoveries").Int(s.recoveries);
+    }
     if (c < sync.size()) {
       j.Key("dropped").Int(sync[c].dropped);
       j.Key("late").Int(sync[c].late);

@@ -12,6 +12,7 @@
 
 #include "host/lib/body_track.h"
 #include "host/lib/camera.h"
+#include "host/lib/calib_monitor.h"
 #include "host/lib/capture.h"
 #include "host/lib/console_config.h"
 #include "host/lib/geometry.h"
@@ -58,7 +59,10 @@ class TrackConsoleState {
 
   // {"mode":"track", "cameras":[...], "markers":[...], "bodies":[...], ...};
   // the latency figures are of the frames since the previous call.
-  std::string Json(const std::vector<CameraSyncState>& sync, bool finished);
+  // calib: the calibration monitor's per-camera status (calib_monitor.h),
+  // null when monitoring is off.
+  std::string Json(const std::vector<CameraSyncState>& sync, bool finished,
+                   const std::vector<CameraCalibStatus>* calib = nullptr);
 
  private:
   struct Cam {

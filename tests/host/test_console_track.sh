@@ -134,6 +134,10 @@ check("the body drone0 is measured", bodies and sum(b["name"] == "drone0" and b[
 check("8 cameras, calibrated, every one ok", live and all(len(s["cameras"]) == 8 and
       all(c["calibrated"] and c["status"] == "ok" for c in s["cameras"]) for s in live[1:]),
       [c["status"] for c in live[-1]["cameras"]] if live else "")
+check("the calibration monitor's state per camera (no bump: ok or not yet judged)",
+      live and all(c.get("calib") in ("ok", "unused") for s in live[1:] for c in s["cameras"])
+      and any(c.get("calib") == "ok" for c in live[-1]["cameras"]),
+      [c.get("calib") for c in live[-1]["cameras"]] if live else "")
 rates = [s["rate_hz"] for s in live[1:] if s["rate_hz"] is not None]
 check("rate near 25 Hz (%s)" % rates[-3:], rates and all(15 < r < 35 for r in rates[-3:]), rates)
 lat = [s["latency_ms"] for s in live if s["latency_ms"] is not None]
