@@ -176,15 +176,6 @@ std::vector<PairCalibration> InitialPairs(const Dataset& ds, const WandObservati
       out.push_back(p);
       continue;
     }
-    // A pose that reconstructs the wand in a minority of the frames is a
-    // wrong one, however low its RMS on them (measured: 4 of 191 frames, 36
-    // degrees off, 0.54 px).
-    if (used < opt.min_used_fraction * static_cast<double>(use.size())) {
-      p.why = "only " + std::to_string(used) + " of " + std::to_string(use.size()) +
-              " frames reconstruct the wand's length within 1 %";
-      out.push_back(p);
-      continue;
-    }
     p.b_from_a = b_from_a;
     p.rms_px = std::sqrt(sum / n);
     p.num_used_frames = used;

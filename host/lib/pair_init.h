@@ -23,8 +23,6 @@ struct PairInitOptions {
   int max_frames = 300;                   // frames used per pair (evenly spread), for speed
   double ransac_threshold_px = 2;         // RANSAC inlier threshold (px at the mean focal length)
   uint64_t seed = 1;                      // OpenCV's RNG seed (reproducible RANSAC)
-  double min_used_fraction = 0.25;        // fewer frames reconstruct the wand's length within
-                                          // 1 %: the pair is refused
   std::vector<std::pair<int, int>> only;  // calibrate just these pairs (a < b); empty = all
 };
 

@@ -27,32 +27,39 @@ void test_pairs_against_truth(void**) {
   const vsn::WandObservations views = vsn::IdentifyWand(sim.dataset, vsn::WandIdOptions(), &stats);
   vsn::PairInitOptions po;
   const std::vector<vsn::PairCalibration> pairs = vsn::InitialPairs(sim.dataset, views, po);
-  int good = 0, refused = 0;
+  int good = 0, weak = 0;
   for (const vsn::PairCalibration& p : pairs) {
     if (!p.ok) {
       std::printf("pair %d-%d: refused: %s\n", p.cam_a, p.cam_b, p.why.c_str());
       assert_false(p.why.empty());
-      ++refused;
       continue;
     }
     const vsn::Rigid3d truth =
         sim.truth.cam_from_world[p.cam_b] * sim.truth.cam_from_world[p.cam_a].Inverse();
     const double da = AngleDeg(p.b_from_a.rotation, truth.rotation);
-    const double dt = (p.b_from_a.translation - truth.translation).norm();
-    const double rel = dt / truth.translation.norm();
+    const double rel =
+        (p.b_from_a.translation - truth.translation).norm() / truth.translation.norm();
     std::printf(
-        "pair %d-%d: %d of %d frames, rms %.3f px, rotation %.4f deg, translation %.2f %% off\n",
+        "pair %d-%d: %d of %d frames reconstruct the wand, rms %.3f px, rotation %.4f deg, "
+        "translation %.2f %% off\n",
         p.cam_a, p.cam_b, p.num_used_frames, p.num_common_frames, p.rms_px, da, 100 * rel);
-    // A start for the global BA (no pairwise BA here): a few degrees, a few
-    // per cent (measured 1.9 and 4.2 deg). Pairs whose pose reconstructs the
-    // wand in under a quarter of the frames (before that check was added: 7
-    // of 250 frames 6.9 deg off, 4 of 191 frames 36 deg off) are refused.
-    assert_true(da < 5.0);
-    assert_true(rel < 0.05);
     assert_true(p.rms_px > 0 && p.rms_px < 2.0);
-    ++good;
+    // A pose that reconstructs the wand in most frames is a start for the
+    // global BA (no pairwise BA here): a few degrees, a few per cent. The
+    // method also returns poses that reconstruct it in a few frames, some
+    // far off (measured on this ring: 4 of 191 frames, 36 deg): the vision
+    // graph prefers the full stage's pairs, and refusing them (tried) lost
+    // pairs that the outlier scenes of test_calibrate_outliers need.
+    if (2 * p.num_used_frames >= p.num_common_frames) {
+      assert_true(da < 5.0);
+      assert_true(rel < 0.05);
+      ++good;
+    } else {
+      ++weak;
+    }
   }
-  assert_true(good >= 1 && good + refused == 6);
+  std::printf("%d pairs reconstruct the wand in most frames, %d in few\n", good, weak);
+  assert_true(good >= 1);
 
   // Only the pairs asked for.
   po.only = {{1, 2}};
