@@ -10,23 +10,7 @@ set -u
 BIN=${VSN_BIN:-build/asan/bin}
 ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
 BUILD=${VSN_BUILD:-$ROOT/build}
-tmp=$(mktemp -d /tmp/vsn_body_live.XXXXXX)
-ns=vsnbody$$
-fail=0
-trk_pid=
-log_pid=
-cleanup() {
-  [ -n "$trk_pid" ] && kill "$trk_pid" 2>/dev/null
-  [ -n "$log_pid" ] && kill "$log_pid" 2>/dev/null
-  ip netns del "$ns" 2>/dev/null
-  [ -n "${KEEP:-}" ] || rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" body
 URL="udpm://239.255.76.68:7668?ttl=0"
 
 if "$BIN/vsnsim" --preset paper8 --bodies 3 --frames 150 --noise 0.2 --log "$tmp/run.lcmlog" \
@@ -36,20 +20,17 @@ else
   notok "vsnsim --bodies: $(cat "$tmp/sim.err")"
   exit 1
 fi
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP live bodies: cannot create a network namespace (not root?)"
-  exit $fail
-fi
-ip netns exec "$ns" ip link set lo up
-ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
+live_netns_up "live bodies" || exit $fail
 
 ip netns exec "$ns" lcm-logger -q --lcm-url="$URL" --channel=VSN_BODIES "$tmp/bodies.lcmlog" \
   >"$tmp/logger.out" 2>&1 &
 log_pid=$!
+live_pid "$log_pid"
 ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" \
   --bodies "$tmp/ds/body0.yaml,$tmp/ds/body1.yaml,$tmp/ds/body2.yaml" \
   --bodies-csv "$tmp/poses.csv" --window-ms 1000 >"$tmp/trk.out" 2>"$tmp/trk.err" &
 trk_pid=$!
+live_pid "$trk_pid"
 for _ in $(seq 200); do [ -n "$(ls -A "$tmp" | grep partial)" ] && break; sleep 0.05; done
 sleep 2  # both subscribed (ASan start-up on a loaded machine)
 if ip netns exec "$ns" lcm-logplayer -s 0.15 -l "$URL" "$tmp/run.lcmlog" >"$tmp/play.out" 2>&1; then

@@ -12,25 +12,7 @@ BIN=${VSN_BIN:?VSN_BIN not set}
 BUILD=${VSN_BUILD:?VSN_BUILD not set}
 SENDER=$BUILD/tests/host/vsn_config_sender
 DUMP=$BUILD/tests/edge/vsn_blobs_dump
-tmp=$(mktemp -d /tmp/vsn_cameras_live.XXXXXX)
-ns=vsn$$
-fail=0
-edge_pid=
-dump_pid=
-cleanup() {
-  [ -n "$edge_pid" ] && kill "$edge_pid" 2>/dev/null
-  [ -n "$dump_pid" ] && kill "$dump_pid" 2>/dev/null
-  ip netns del "$ns" 2>/dev/null
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-URL="udpm://239.255.76.67:7667?ttl=0"
-inns() { ip netns exec "$ns" "$@"; }
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" cams
 
 # Frames: 64x48, background 10, a 3x3 marker of 100 DN and one of 200 DN.
 mkdir -p "$tmp/frames"
@@ -44,23 +26,20 @@ LC_ALL=C awk 'BEGIN {
   } }' >"$tmp/frames/f000000.pgm"
 for i in $(seq 1 1500); do ln "$tmp/frames/f000000.pgm" "$tmp/frames/$(printf 'f%06d' "$i").pgm"; done
 
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP live cameras: cannot create a network namespace (not root?)"
-  exit 0
-fi
-inns ip link set lo up
-inns ip route add 224.0.0.0/4 dev lo
+live_netns_up "live cameras" || exit 0
 
 ip netns exec "$ns" "$DUMP" --url "$URL" --timeout-ms 1500 --ready "$tmp/ready" >"$tmp/pub.csv" 2>"$tmp/dump.err" &
 dump_pid=$!
+live_pid "$dump_pid"
 for _ in $(seq 100); do [ -e "$tmp/ready" ] && break; sleep 0.05; done
 ip netns exec "$ns" "$BIN/vsn-edge" --images "$tmp/frames" --fps 50 --camera-id 3 --threshold 40 \
   --status-interval 0.2 --lcm-url "$URL" >"$tmp/edge.out" 2>"$tmp/edge.err" &
 edge_pid=$!
+live_pid "$edge_pid"
 sleep 0.5
 
 # 1. The listing.
-if inns "$BIN/vsncal" cameras --lcm-url "$URL" --duration 1 >"$tmp/list1" 2>"$tmp/list1.err"; then
+if nsx "$BIN/vsncal" cameras --lcm-url "$URL" --duration 1 >"$tmp/list1" 2>"$tmp/list1.err"; then
   ok "cameras lists the edges it hears"
 else
   notok "cameras: $(cat "$tmp/list1.err")"
@@ -70,43 +49,43 @@ grep -q "^camera 3: streaming" "$tmp/list1" && grep -q "threshold 40," "$tmp/lis
   ok "camera 3 listed: streaming, threshold 40, source, version" || notok "listing: $(cat "$tmp/list1")"
 
 # 2. A threshold raise, confirmed by the status.
-if inns "$BIN/vsncal" cameras set 3 --threshold 150 --lcm-url "$URL" >"$tmp/set1" 2>"$tmp/set1.err"; then
+if nsx "$BIN/vsncal" cameras set 3 --threshold 150 --lcm-url "$URL" >"$tmp/set1" 2>"$tmp/set1.err"; then
   ok "cameras set 3 --threshold 150 is confirmed"
 else
   notok "cameras set 3 --threshold 150: $(cat "$tmp/set1.err")"
 fi
 grep -q "camera 3: applied threshold; threshold 150," "$tmp/set1" && ok "the reply names the new threshold" ||
   notok "set reply: $(cat "$tmp/set1")"
-inns "$BIN/vsncal" cameras --lcm-url "$URL" --duration 0.6 >"$tmp/list2" 2>&1
+nsx "$BIN/vsncal" cameras --lcm-url "$URL" --duration 0.6 >"$tmp/list2" 2>&1
 grep -q "threshold 150," "$tmp/list2" && ok "the status shows threshold 150" || notok "status after set: $(cat "$tmp/list2")"
 seq=$(sed -n 's/.*last sequence \([0-9]*\).*/\1/p' "$tmp/list2" | head -1)
 applied=$(sed -n 's/.*configs: \([0-9]*\) applied.*/\1/p' "$tmp/list2" | head -1)
 echo "# config sequence $seq, $applied applied"
 
 # 3. The same sequence again, and an older one, asking threshold 20: ignored.
-inns "$SENDER" "$URL" 3 --replay "$seq" 20 >/dev/null
-inns "$SENDER" "$URL" 3 --replay 1 20 >/dev/null
+nsx "$SENDER" "$URL" 3 --replay "$seq" 20 >/dev/null
+nsx "$SENDER" "$URL" 3 --replay 1 20 >/dev/null
 sleep 0.4
-inns "$BIN/vsncal" cameras --lcm-url "$URL" --duration 0.6 >"$tmp/list3" 2>&1
+nsx "$BIN/vsncal" cameras --lcm-url "$URL" --duration 0.6 >"$tmp/list3" 2>&1
 grep -q "threshold 150," "$tmp/list3" && grep -q "configs: $applied applied, 0 refused, 0 malformed, last sequence $seq" "$tmp/list3" &&
   ok "a repeated or older sequence is ignored" || notok "repeat: $(cat "$tmp/list3")"
 
 # 4. Exposure on the file source: refused, exit 1, the edge's reason printed.
-inns "$BIN/vsncal" cameras set 3 --exposure-us 400 --lcm-url "$URL" >"$tmp/set2" 2>"$tmp/set2.err"
+nsx "$BIN/vsncal" cameras set 3 --exposure-us 400 --lcm-url "$URL" >"$tmp/set2" 2>"$tmp/set2.err"
 rc=$?
 [ "$rc" -eq 1 ] && ok "an exposure request on the file source exits 1" || notok "exposure set exit $rc"
 grep -q "camera 3 refused exposure: exposure: the image-file source has no exposure control" "$tmp/set2.err" &&
   ok "the refusal is explained: $(head -1 "$tmp/set2.err")" || notok "refusal text: $(cat "$tmp/set2.err")"
 
 # 5. Hostile configs: counted as malformed, none applied.
-nbad=$(inns "$SENDER" "$URL" 3)
+nbad=$(nsx "$SENDER" "$URL" 3)
 sleep 0.4
-inns "$BIN/vsncal" cameras --lcm-url "$URL" --duration 0.6 >"$tmp/list4" 2>&1
+nsx "$BIN/vsncal" cameras --lcm-url "$URL" --duration 0.6 >"$tmp/list4" 2>&1
 grep -q "refused, $nbad malformed" "$tmp/list4" && grep -q "threshold 150," "$tmp/list4" &&
   ok "all $nbad hostile configs counted as malformed, none applied" || notok "hostile ($nbad): $(cat "$tmp/list4")"
 
 # 6. To every edge: the threshold back down; a later sequence still applies.
-if inns "$BIN/vsncal" cameras set all --threshold 60 --lcm-url "$URL" >"$tmp/set3" 2>"$tmp/set3.err" &&
+if nsx "$BIN/vsncal" cameras set all --threshold 60 --lcm-url "$URL" >"$tmp/set3" 2>"$tmp/set3.err" &&
   grep -q "camera 3: applied threshold; threshold 60," "$tmp/set3"; then
   ok "cameras set all --threshold 60 is confirmed"
 else

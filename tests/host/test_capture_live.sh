@@ -12,21 +12,7 @@ set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
 BUILD=${VSN_BUILD:?VSN_BUILD not set}
 BADPUB=$BUILD/tests/host/vsn_bad_publisher
-tmp=$(mktemp -d /tmp/vsn_capture_live.XXXXXX)
-ns=vsn$$
-fail=0
-cap_pid=
-cleanup() {
-  [ -n "$cap_pid" ] && kill "$cap_pid" 2>/dev/null
-  ip netns del "$ns" 2>/dev/null
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" cap
 # blobs.csv without its header, frames counted from the first row's, pixels
 # to 1/1000 (the messages carry floats; the simulator's CSV may hold doubles).
 normalize() { awk -F, 'NR == 1 { next } NR == 2 { f0 = $1 } { print ($1 - f0) "," $2 "," $3 "," $4 }' "$1"; }
@@ -38,7 +24,6 @@ same_rows() {
 
 FRAMES=1000
 PRESET="paper8:frames=$FRAMES"
-URL="udpm://239.255.76.67:7667?ttl=0"
 
 # The truth: the simulator's own dataset (cameras, wand, blobs.csv).
 if "$BIN/vsnsim" --preset "$PRESET" --out "$tmp/sim" --quiet >/dev/null 2>"$tmp/sim.err"; then
@@ -48,22 +33,19 @@ else
   exit 1
 fi
 
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP live capture: cannot create a network namespace (not root?)"
-  exit $fail
-fi
-ip netns exec "$ns" ip link set lo up
-ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
+live_netns_up "live capture" || exit $fail
 
 ip netns exec "$ns" "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
   --lcm-url "$URL" -o "$tmp/live" --quiet >"$tmp/cap.out" 2>"$tmp/cap.err" &
 cap_pid=$!
+live_pid "$cap_pid"
 # The kept log is created just before the subscription.
 for _ in $(seq 200); do [ -e "$tmp/live/capture.lcmlog.partial" ] && break; sleep 0.05; done
 sleep 0.5
 start=$(date +%s.%N)
 (sleep 3; ip netns exec "$ns" "$BADPUB" "$URL" 640 480 >"$tmp/bad.out" 2>"$tmp/bad.err") &
 bad_pid=$!
+live_pid "$bad_pid"
 if ip netns exec "$ns" "$BIN/vsnsim" --preset "$PRESET" --publish "$URL" --quiet >/dev/null 2>"$tmp/pub.err"; then
   ok "vsnsim publishes $FRAMES frames of 8 cameras live"
 else

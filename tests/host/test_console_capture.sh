@@ -15,23 +15,8 @@ set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
 ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
 DRIVER=$ROOT/tests/host/console_browser.py
-tmp=$(mktemp -d /tmp/vsn_console_cap.XXXXXX)
-ns=vsncon$$
-fail=0
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  ip netns del "$ns" 2>/dev/null
-  [ -n "${KEEP:-}" ] || rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" con
 CHROMIUM=$(command -v chromium || command -v chromium-browser || true)
-URL="udpm://239.255.76.67:7667?ttl=0"
 ADDR=10.200.0.1
 FRAMES=500
 
@@ -42,14 +27,8 @@ else
   notok "vsnsim: $(cat "$tmp/sim.err")"
   exit 1
 fi
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP live page: cannot create a network namespace (not root?)"
-  exit $fail
-fi
-nsx() { ip netns exec "$ns" "$@"; }
-nsx ip link set lo up
+live_netns_up "live page" || exit $fail
 nsx ip addr add "$ADDR/32" dev lo
-nsx ip route add 224.0.0.0/4 dev lo
 # SIGINT, then at most 20 s for the process to end (SIGKILL after).
 interrupt() {
   kill -INT "$1" 2>/dev/null
@@ -72,7 +51,7 @@ ip netns exec "$ns" "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$
   --lcm-url "$URL" -o "$tmp/a" --quiet --http "$ADDR:8080" --auto-stop \
   --min-frames 60 --min-coverage 0.08 --window-ms 1000 >"$tmp/a.out" 2>"$tmp/a.err" &
 a_pid=$!
-pids+=("$a_pid")
+live_pid "$a_pid"
 url=$(page_url "$tmp/a.err") || url=
 case "$url" in
   "http://$ADDR:8080/?token="????????????????????????????????*) ok "capture prints the page's URL with a token" ;;
@@ -88,7 +67,7 @@ for _ in $(seq 100); do [ "$(code "$base/?token=$token")" = 200 ] && break; slee
 [ "$(code "$base/?token=$token")" = 200 ] && ok "with the token the page is 200" || notok "page with token"
 [ "$(code "$base/state?token=$token")" = 200 ] && ok "with the token /state is 200" || notok "/state with token"
 ip netns exec "$ns" curl -s -N --max-time 30 "$base/events?token=$token" >"$tmp/events.txt" 2>/dev/null &
-pids+=($!)
+live_pid "$!"
 
 if [ -z "$CHROMIUM" ]; then
   notok "chromium not installed (make deps)"
@@ -97,7 +76,7 @@ else
   (for _ in $(seq 300); do [ -e "$tmp/page.up" ] && break; sleep 0.1; done
    sleep 0.5; nsx lcm-logplayer -s 0.5 -l "$URL" "$tmp/wand.lcmlog" >"$tmp/play.out" 2>&1) &
   play_pid=$!
-  pids+=("$play_pid")
+  live_pid "$play_pid"
   # Every 0.25 s: cam 0's covered cells, the verdict, the hints; done once the
   # page says the capture ended.
   expr='(() => { const c = document.getElementById("cam0"); const v = document.getElementById("verdict");
@@ -161,7 +140,7 @@ assert all(len(c["trail"]) > 0 for c in s["cameras"]), "a camera without a trail
 ip netns exec "$ns" "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
   --lcm-url "$URL" -o "$tmp/b" --quiet --http 8081 >"$tmp/b.out" 2>"$tmp/b.err" &
 b_pid=$!
-pids+=("$b_pid")
+live_pid "$b_pid"
 url=$(page_url "$tmp/b.err") || url=
 case "$url" in
   http://127.0.0.1:8081/?token=*) ok "--http PORT binds 127.0.0.1" ;;

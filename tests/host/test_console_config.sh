@@ -13,23 +13,8 @@ set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
 ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
 DRIVER=$ROOT/tests/host/console_browser.py
-tmp=$(mktemp -d /tmp/vsn_console_cfg.XXXXXX)
-ns=vsncfg$$
-fail=0
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  ip netns del "$ns" 2>/dev/null
-  [ -n "${KEEP:-}" ] || rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" cfg
 CHROMIUM=$(command -v chromium || command -v chromium-browser || true)
-URL="udpm://239.255.76.67:7667?ttl=0"
 
 # Cameras (cam0 made 64x48, the frames' size) and frames: background 10, a
 # 3x3 marker of 100 DN and one of 200 DN.
@@ -47,13 +32,7 @@ LC_ALL=C awk 'BEGIN {
   } }' >"$tmp/frames/f000000.pgm"
 for i in $(seq 1 1500); do ln "$tmp/frames/f000000.pgm" "$tmp/frames/$(printf 'f%06d' "$i").pgm"; done
 
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP page config: cannot create a network namespace (not root?)"
-  exit 0
-fi
-nsx() { ip netns exec "$ns" "$@"; }
-nsx ip link set lo up
-nsx ip route add 224.0.0.0/4 dev lo
+live_netns_up "page config" || exit 0
 code() { nsx curl -s -o /dev/null -w '%{http_code}' "$@"; }
 # camera 0's edge field $1 on /state ("" before it is heard)
 edge_field() {
@@ -72,11 +51,11 @@ wait_field() {
 nsx "$BIN/vsn-edge" --images "$tmp/frames" --fps 50 --camera-id 0 --threshold 40 \
   --status-interval 0.2 --lcm-url "$URL" >"$tmp/edge.out" 2>"$tmp/edge.err" &
 edge_pid=$!
-pids+=("$edge_pid")
+live_pid "$edge_pid"
 nsx "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
   --lcm-url "$URL" -o "$tmp/cap" --quiet --http 8082 >"$tmp/cap.out" 2>"$tmp/cap.err" &
 cap_pid=$!
-pids+=("$cap_pid")
+live_pid "$cap_pid"
 url=
 for _ in $(seq 200); do
   url=$(sed -n 's/^vsncal capture: live page at //p' "$tmp/cap.err")

@@ -13,23 +13,8 @@ set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
 ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
 DRIVER=$ROOT/tests/host/console_browser.py
-tmp=$(mktemp -d /tmp/vsn_console_trk.XXXXXX)
-ns=vsnctr$$
-fail=0
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  ip netns del "$ns" 2>/dev/null
-  [ -n "${KEEP:-}" ] || rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" ctr
 CHROMIUM=$(command -v chromium || command -v chromium-browser || true)
-URL="udpm://239.255.76.67:7667?ttl=0"
 ADDR=10.200.0.1
 SIM=("$BIN/vsnsim" --preset paper8 --noise 0.2 --quiet)
 
@@ -42,14 +27,8 @@ else
   notok "vsnsim / body define: $(cat "$tmp/sim.err")"
   exit 1
 fi
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP live page: cannot create a network namespace (not root?)"
-  exit $fail
-fi
-nsx() { ip netns exec "$ns" "$@"; }
-nsx ip link set lo up
+live_netns_up "live page" || exit $fail
 nsx ip addr add "$ADDR/32" dev lo
-nsx ip route add 224.0.0.0/4 dev lo
 # SIGINT, then at most 20 s for the process to end (SIGKILL after).
 interrupt() {
   kill -INT "$1" 2>/dev/null
@@ -61,7 +40,7 @@ code() { nsx curl -s -o /dev/null -w '%{http_code}' "$@"; }
 ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" --no-publish \
   --bodies "$tmp/drone0.yaml" --window-ms 1000 --http "$ADDR:8090" >"$tmp/trk.out" 2>"$tmp/trk.err" &
 trk_pid=$!
-pids+=("$trk_pid")
+live_pid "$trk_pid"
 url=
 for _ in $(seq 200); do
   url=$(sed -n 's/^vsncal track: live page at //p' "$tmp/trk.err")
@@ -83,7 +62,7 @@ for _ in $(seq 100); do [ "$(code "$base/?token=$token")" = 200 ] && break; slee
 (for _ in $(seq 300); do [ -e "$tmp/page.up" ] && break; sleep 0.1; done
  sleep 0.5; nsx lcm-logplayer -s 0.25 -l "$URL" "$tmp/run.lcmlog" >"$tmp/play.out" 2>&1
  touch "$tmp/played") &
-pids+=($!)
+live_pid "$!"
 (for _ in $(seq 300); do [ -e "$tmp/page.up" ] && break; sleep 0.1; done
  for _ in $(seq 40); do
    nsx curl -s --max-time 2 "$base/state?token=$token"; echo
@@ -91,7 +70,7 @@ pids+=($!)
    sleep 0.3
  done >"$tmp/states.jsonl") &
 poll_pid=$!
-pids+=("$poll_pid")
+live_pid "$poll_pid"
 if [ -z "$CHROMIUM" ]; then
   notok "chromium not installed (make deps)"
   touch "$tmp/page.up"

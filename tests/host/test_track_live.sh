@@ -6,24 +6,7 @@
 # lcm-logger) and writes the CSV; stopped by SIGINT.
 set -u
 BIN=${VSN_BIN:-build/asan/bin}
-tmp=$(mktemp -d /tmp/vsn_track_live.XXXXXX)
-ns=vsntrk$$
-fail=0
-trk_pid=
-log_pid=
-cleanup() {
-  [ -n "$trk_pid" ] && kill "$trk_pid" 2>/dev/null
-  [ -n "$log_pid" ] && kill "$log_pid" 2>/dev/null
-  ip netns del "$ns" 2>/dev/null
-  [ -n "${KEEP:-}" ] || rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-URL="udpm://239.255.76.67:7667?ttl=0"
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" trk
 
 if "$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames 300 --log "$tmp/body.lcmlog" \
   --out "$tmp/ds" --quiet >/dev/null 2>"$tmp/sim.err"; then
@@ -32,19 +15,16 @@ else
   notok "vsnsim --rigid-body: $(cat "$tmp/sim.err")"
   exit 1
 fi
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP live tracking: cannot create a network namespace (not root?)"
-  exit $fail
-fi
-ip netns exec "$ns" ip link set lo up
-ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
+live_netns_up "live tracking" || exit $fail
 
 ip netns exec "$ns" lcm-logger -q --lcm-url="$URL" --channel=VSN_MARKERS3D "$tmp/markers.lcmlog" \
   >"$tmp/logger.out" 2>&1 &
 log_pid=$!
+live_pid "$log_pid"
 ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" \
   --csv "$tmp/m.csv" >"$tmp/trk.out" 2>"$tmp/trk.err" &
 trk_pid=$!
+live_pid "$trk_pid"
 for _ in $(seq 200); do [ -e "$tmp/m.csv.partial" ] && break; sleep 0.05; done
 sleep 2  # both subscribed (ASan start-up on a loaded machine)
 if ip netns exec "$ns" lcm-logplayer -l "$URL" "$tmp/body.lcmlog" >"$tmp/play.out" 2>&1; then

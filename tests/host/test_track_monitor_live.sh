@@ -8,24 +8,7 @@
 set -u
 BIN=${VSN_BIN:-build/asan/bin}
 ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
-tmp=$(mktemp -d /tmp/vsn_monitor_live.XXXXXX)
-ns=vsnmon$$
-fail=0
-trk_pid=
-log_pid=
-cleanup() {
-  [ -n "$trk_pid" ] && kill "$trk_pid" 2>/dev/null
-  [ -n "$log_pid" ] && kill "$log_pid" 2>/dev/null
-  ip netns del "$ns" 2>/dev/null
-  [ -n "${KEEP:-}" ] || rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-URL="udpm://239.255.76.67:7667?ttl=0"
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" mon
 
 # 8 s at 100 Hz, replayed at half speed (ASan beside other tests loses frames at 100 Hz).
 if "$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames 800 --noise 0.2 --bump 3:300:0.5:5 \
@@ -35,19 +18,16 @@ else
   notok "vsnsim --bump: $(cat "$tmp/sim.err")"
   exit 1
 fi
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP live monitoring: cannot create a network namespace (not root?)"
-  exit $fail
-fi
-ip netns exec "$ns" ip link set lo up
-ip netns exec "$ns" ip route add 224.0.0.0/4 dev lo
+live_netns_up "live monitoring" || exit $fail
 
 ip netns exec "$ns" lcm-logger -q --lcm-url="$URL" --channel=VSN_CALIB_STATUS "$tmp/status.lcmlog" \
   >"$tmp/logger.out" 2>&1 &
 log_pid=$!
+live_pid "$log_pid"
 ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" \
   --window-ms 1000 --status-csv "$tmp/status.csv" >"$tmp/trk.out" 2>"$tmp/trk.err" &
 trk_pid=$!
+live_pid "$trk_pid"
 for _ in $(seq 200); do ls -a "$tmp" | grep -q '^\.status\.csv\..*\.partial$' && break; sleep 0.05; done
 sleep 2  # both subscribed (ASan start-up on a loaded machine)
 if ip netns exec "$ns" lcm-logplayer -s 0.5 -l "$URL" "$tmp/bump.lcmlog" >"$tmp/play.out" 2>&1; then
