@@ -11,6 +11,7 @@
 #include "host/lib/args.h"
 #include "host/lib/calibrate.h"
 #include "host/lib/calibration_io.h"
+#include "host/lib/calibration_outcome.h"
 #include "host/lib/capture.h"
 #include "host/lib/dataset.h"
 #include "host/lib/dataset_check.h"
@@ -294,55 +295,24 @@ int RunCalibrate(int argc, char** argv) {
           cc.time_rate * 1e6, cc.time_rate_std * 1e6);
     }
   }
-  if (!result.input_error.empty()) {
-    std::fprintf(stderr, "vsncal calibrate: %s; nothing written\n", result.input_error.c_str());
+  DefaultInterrupts();  // the file is written whole (atomically) or not at all
+  CalibrationOutcome outcome;
+  if (!WriteCalibrationOutcome(output, result, &outcome, &err)) {
+    std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
     return 1;
   }
   if (!result.usable) {
     std::fprintf(stderr, "vsncal calibrate: no usable calibration: %s\n", result.why.c_str());
   }
-  DefaultInterrupts();  // the file is written whole (atomically) or not at all
-  if (!WriteCalibration(output, result, &err)) {
-    std::fprintf(stderr, "vsncal calibrate: %s\n", err.c_str());
-    return 1;
-  }
   if (!quiet) {
     PrintTables(result);
     std::printf("wrote %s\n", output.c_str());
+    // The verdict: good / usable / poor, per camera pass / warn / fail with
+    // the next step (the same in calibration.yaml and the report).
+    std::printf("verdict: %s\n", outcome.Text().c_str());
   }
-  // The verdict: good / usable / poor, per camera pass / warn / fail with
-  // the next step (the same in calibration.yaml and the report).
-  const std::string verdict = CalibrationVerdict(result);
-  if (!quiet) {
-    int n_pass = 0;
-    for (int c = 0; c < result.num_cameras; ++c)
-      n_pass += c < static_cast<int>(result.verdict.size()) && result.verdict[c] == "pass" &&
-                        result.cameras[c].calibrated
-                    ? 1
-                    : 0;
-    std::printf("verdict: %s (%d of %d cameras pass)\n", verdict.c_str(), n_pass,
-                result.num_cameras);
-  }
-  bool failed = verdict == "poor";
-  for (int c = 0; c < result.num_cameras; ++c) {
-    if (c >= static_cast<int>(result.verdict.size()) || result.verdict[c] == "pass") continue;
-    failed = failed || result.verdict[c] == "fail";
-    if (result.cameras[c].calibrated)
-      std::fprintf(stderr, "vsncal calibrate: cam%d %s: %s\n", c,
-                   result.verdict[c] == "fail" ? "FAIL" : "warning", result.next_step[c].c_str());
-  }
-  if (!result.all_calibrated) {
-    for (int c = 0; c < result.num_cameras; ++c) {
-      if (!result.cameras[c].calibrated)
-        std::fprintf(stderr, "vsncal calibrate: cam%d not calibrated: %s\n", c,
-                     result.cameras[c].reason.c_str());
-    }
-    if (result.components.size() > 1)
-      std::fprintf(stderr, "vsncal calibrate: the vision graph is not connected: components %s\n",
-                   DescribeComponents(result.components).c_str());
-    return kExitPartly;
-  }
-  return failed ? kExitPartly : kExitOk;
+  for (const auto& p : outcome.problems) std::fprintf(stderr, "vsncal calibrate: %s\n", p.c_str());
+  return outcome.exit_status;
 }
 
 const bool kRegistered = RegisterCommand(

@@ -15,6 +15,8 @@
 #include "host/cli/command.h"
 #include "host/cli/stream_args.h"
 #include "host/lib/args.h"
+#include "host/lib/calibrate.h"
+#include "host/lib/calibration_outcome.h"
 #include "host/lib/capture.h"
 #include "host/lib/console_config.h"
 #include "host/lib/console_page.h"
@@ -23,6 +25,7 @@
 #include "host/lib/dataset.h"
 #include "host/lib/io_util.h"
 #include "host/lib/path_util.h"
+#include "host/lib/report.h"
 
 namespace vsn {
 namespace {
@@ -41,7 +44,8 @@ void PrintHelp(FILE* out) {
       "                      [--triangle triangle.yaml] [--fps F] [--window-ms MS]\n"
       "                      [--min-frames N] [--min-coverage F] [--min-pair-frames N]\n"
       "                      [--sync-clock receive|board] [--unsynchronized]\n"
-      "                      [--http [ADDR:]PORT] [--auto-stop]\n\n"
+      "                      [--http [ADDR:]PORT] [--auto-stop] [--calibrate]\n"
+      "                      [--linger S]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) and vsn.edge_status_t (VSN_STATUS_<id>)\n"
       "from the edges, validates every message (bad ones are counted and skipped), groups\n"
       "the cameras' frames by hardware trigger and writes a dataset folder (cameras/,\n"
@@ -87,14 +91,69 @@ void PrintHelp(FILE* out) {
       "                       printed at start (http://ADDR:PORT/?token=...); Stop and\n"
       "                       settings need it on any address. PORT 0: any free port\n"
       "  --auto-stop          stop by itself once every camera and the vision graph have\n"
-      "                       enough (READY TO CALIBRATE), as Ctrl-C does\n");
+      "                       enough (READY TO CALIBRATE), as Ctrl-C does\n"
+      "  --calibrate          then calibrate the dataset written, as `vsncal calibrate DIR`\n"
+      "                       does, into DIR/calibration.yaml, and write its report\n"
+      "                       DIR/report.html (`vsncal report`); the exit status is\n"
+      "                       calibrate's (0, 3 partly calibrated or poor, 1 failed).\n"
+      "                       With --http the page shows the verdict and links the\n"
+      "                       report (GET /report, the page's token rules)\n"
+      "  --linger S           with --http: keep serving the page (and the report) S\n"
+      "                       seconds after the end, or until Ctrl-C (default 60 with\n"
+      "                       --calibrate, else 0)\n");
+}
+
+// --calibrate: the dataset just written in DIR calibrated as `vsncal calibrate
+// DIR` does, into DIR/calibration.yaml, and its report DIR/report.html (as
+// `vsncal report`), served by the page's server at /report. Returns
+// calibrate's exit status; *info gets the outcome for the page.
+int CalibrateCapture(const std::string& dir, bool quiet, CaptureConsoleInfo* info,
+                     ConsoleServer* console) {
+  const std::string calib_path = dir + "/calibration.yaml", report_path = dir + "/report.html";
+  auto failed = [&](const std::string& what) {
+    std::fprintf(stderr, "vsncal capture: --calibrate: %s\n", what.c_str());
+    info->calibration = "failed";
+    info->calibration_verdict = what;
+    return 1;
+  };
+  std::string error;
+  Dataset ds;
+  if (!ReadDataset(dir, &ds, &error)) return failed(error);
+  CalibrateOptions opt;
+  opt.progress = !quiet;
+  CalibrationResult result;
+  if (!Calibrate(ds, opt, &result, &error)) return failed(error);
+  CalibrationOutcome outcome;
+  if (!WriteCalibrationOutcome(calib_path, result, &outcome, &error)) return failed(error);
+  std::printf("wrote %s\nverdict: %s\n", calib_path.c_str(), outcome.Text().c_str());
+  for (const auto& p : outcome.problems) std::fprintf(stderr, "vsncal capture: %s\n", p.c_str());
+  info->calibration_verdict = outcome.Text();
+  info->calibration_problems = outcome.problems;
+  if (!result.usable)
+    info->calibration_problems.insert(info->calibration_problems.begin(),
+                                      "no usable calibration: " + result.why);
+  ReportOptions ropt;
+  ropt.progress = !quiet;
+  if (!WriteReport(calib_path, dir, report_path, &error, ropt))
+    return failed("the report: " + error);
+  std::printf("wrote %s\n", report_path.c_str());
+  std::fflush(stdout);
+  info->calibration = "done";
+  if (console) {
+    std::string html;
+    if (!ReadWholeFile(report_path, &html, &error)) return failed(error);
+    console->SetReport(std::move(html));
+    info->report = "/report";
+  }
+  return outcome.exit_status;
 }
 
 int RunCaptureCommand(int argc, char** argv) {
   std::string cameras_dir, wand_path, out_dir, keep_log, triangle_path;
   double min_frames = 200, min_pair = 30, min_cov = 0.3;
   bool quiet = false, board_clock = false, force = false, auto_stop = false;
-  bool unsynchronized = false;
+  bool unsynchronized = false, calibrate = false;
+  double linger = -1;  // default: 60 s with --calibrate, else 0
   std::string http;
   ArgParser args("vsncal capture", argc, argv);
   auto usage = [&](const std::string& msg) { return args.Usage(msg); };
@@ -138,6 +197,10 @@ int RunCaptureCommand(int argc, char** argv) {
       if (!args.Value(&http, "PORT or ADDR:PORT")) return kExitUsage;
     } else if (args.Is("--auto-stop")) {
       auto_stop = true;
+    } else if (args.Is("--calibrate")) {
+      calibrate = true;
+    } else if (args.Is("--linger")) {
+      if (!args.Double(&linger, 0, 86400, "seconds (0..86400)")) return kExitUsage;
     } else {
       return args.Unknown();
     }
@@ -155,6 +218,12 @@ int RunCaptureCommand(int argc, char** argv) {
     return usage("--unsynchronized is for the wand: capture the (static) triangle without it");
   if (unsynchronized && board_clock)
     return usage("--unsynchronized groups no frames: --sync-clock does not apply");
+  if (calibrate && triangle)
+    return usage("--calibrate is for a wand capture: run vsncal calibrate DIR after the triangle");
+  if (calibrate && unsynchronized)
+    return usage("--calibrate: run vsncal calibrate DIR --unsynchronized after the capture");
+  if (linger >= 0 && http.empty()) return usage("--linger is for --http");
+  if (linger < 0) linger = calibrate ? 60 : 0;
   HttpAddress http_addr;
   {
     std::string why;
@@ -332,7 +401,21 @@ int RunCaptureCommand(int argc, char** argv) {
     if (written && !triangle)
       console_info.next = "vsncal calibrate " + out_dir + " -o " + out_dir + "/calibration.yaml";
     console.Publish(CaptureStateJson(cameras, stats, ready, opt, console_info));
+  };
+  // The page (and the report) stay up --linger seconds, or until Ctrl-C.
+  auto end_server = [&](int status) {
+    if (http.empty()) return status;
+    if (linger > 0) {
+      g_stop.store(false);
+      sigaction(SIGINT, &sa, nullptr);
+      sigaction(SIGTERM, &sa, nullptr);
+      const int64_t until = LiveClockUs() + static_cast<int64_t>(linger * 1e6);
+      while (!g_stop.load() && LiveClockUs() < until) usleep(50000);
+      signal(SIGINT, SIG_DFL);
+      signal(SIGTERM, SIG_DFL);
+    }
     console.Stop();
+    return status;
   };
   if (!quiet) std::printf("%s", RenderProgress(stats, ready, opt).c_str());
   std::printf("%s\n", SummaryLine(stats).c_str());
@@ -349,7 +432,7 @@ int RunCaptureCommand(int argc, char** argv) {
                  static_cast<long long>(stats.input.Bad()),
                  stats.input.last_bad.empty() ? "" : ", last: ", stats.input.last_bad.c_str());
     publish_end("no valid vsn.blob_list_t received: nothing written", false);
-    return 1;
+    return end_server(1);
   }
 
   Dataset ds;
@@ -375,7 +458,7 @@ int RunCaptureCommand(int argc, char** argv) {
   if (!written) {
     std::fprintf(stderr, "vsncal capture: %s\n", error.c_str());
     publish_end("not written: " + error, false);
-    return 1;
+    return end_server(1);
   }
   std::printf("wrote %s: %s capture, %lld frames with blobs, %lld blobs%s%s\n", out_dir.c_str(),
               triangle ? "triangle" : "wand", static_cast<long long>(stats.frames),
@@ -385,10 +468,15 @@ int RunCaptureCommand(int argc, char** argv) {
     std::printf("not enough to calibrate yet:\n");
     for (const auto& h : ready.hints) std::printf("  %s\n", h.c_str());
   }
+  if (calibrate) console_info.calibration = "calibrating";
   publish_end("wrote " + out_dir + ": " + std::to_string(stats.frames) + " frames with blobs, " +
                   std::to_string(stats.blobs) + " blobs",
               true);
-  return 0;
+  if (!calibrate) return end_server(0);
+  const int status =
+      CalibrateCapture(out_dir, quiet, &console_info, http.empty() ? nullptr : &console);
+  publish_end(console_info.end_message, true);
+  return end_server(status);
 }
 
 const bool kRegistered =

@@ -47,6 +47,7 @@ struct ConsoleServerImpl {
   std::mutex mu;  // guards snapshot, version, stopping (held for swaps and checks only)
   std::condition_variable cv;
   std::shared_ptr<const std::string> snapshot = std::make_shared<const std::string>("{}");
+  std::shared_ptr<const std::string> report;  // GET /report (null: 404)
   uint64_t version = 0;
   bool stopping = false;
   std::atomic<int> clients{0};
@@ -164,6 +165,15 @@ int Handle(mg_connection* conn, void* data) {
                  "Allow: GET\r\n");
   if (path == "/" || path == "/index.html")
     return Reply(conn, 200, "OK", "text/html; charset=utf-8", s->opt.page, kPageHeaders);
+  if (path == "/report") {
+    std::shared_ptr<const std::string> report;
+    {
+      std::lock_guard<std::mutex> lock(s->mu);
+      report = s->report;
+    }
+    if (!report) return Reply(conn, 404, "Not Found", "text/plain", "404: no report yet\n");
+    return Reply(conn, 200, "OK", "text/html; charset=utf-8", *report, kPageHeaders);
+  }
   if (path == "/state") {
     uint64_t v = 0;
     const auto snap = s->Latest(&v);
@@ -265,6 +275,12 @@ void ConsoleServer::Publish(std::string json) {
   }
   impl_->cv.notify_all();
   // snap (the previous snapshot) is released here, outside the lock.
+}
+
+void ConsoleServer::SetReport(std::string html) {
+  auto report = std::make_shared<const std::string>(std::move(html));
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  impl_->report.swap(report);
 }
 
 void ConsoleServer::Stop() {

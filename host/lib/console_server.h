@@ -1,7 +1,8 @@
 // The HTTP server of the live page (`vsncal capture --http`, `vsncal track
 // --http`), on civetweb: the page at /, the latest state snapshot (JSON) at
-// /state, the same pushed as Server-Sent Events at /events, POST /stop and
-// POST /config (the cameras' settings, console_config.h).
+// /state, the same pushed as Server-Sent Events at /events, POST /stop,
+// POST /config (the cameras' settings, console_config.h) and, once set
+// (SetReport: `capture --calibrate`), the calibration's report at /report.
 //
 // Access. `--http PORT` binds 127.0.0.1; `--http ADDR:PORT` binds ADDR. A
 // random token is made at start and printed in the page's URL
@@ -60,6 +61,9 @@ class ConsoleServer {
   bool Start(const ConsoleServerOptions& options, std::string* error);
   // The new snapshot (one line of JSON): what /state and /events serve next.
   void Publish(std::string json);
+  // The HTML served at GET /report from now on (404 before), with the page's
+  // access rules.
+  void SetReport(std::string html);
   // Each event client is sent the last snapshot, then the server stops.
   void Stop();
 

@@ -242,6 +242,12 @@ std::string CaptureStateJson(const std::vector<Camera>& cameras, const CaptureSt
   j.Key("output").Str(info.output_dir);
   j.Key("end_message").Str(info.end_message);
   j.Key("next").Str(info.next);
+  j.Key("calibration").Str(info.calibration);
+  j.Key("calibration_verdict").Str(info.calibration_verdict);
+  j.Key("calibration_problems").Open('[');
+  for (const auto& p : info.calibration_problems) j.Str(p);
+  j.Close(']');
+  j.Key("report").Str(info.report);
   j.Close('}');
   return j.Take();
 }

@@ -23,12 +23,19 @@
 namespace vsn {
 
 struct CaptureConsoleInfo {
-  bool live = true;                     // live input (false: a log)
-  bool auto_stop = false;               // capture stops by itself when ready
-  bool finished = false;                // capture has ended (the last snapshot)
-  std::string output_dir;               // the dataset folder
-  std::string end_message;              // when finished: "wrote DIR: ..." or what went wrong
-  std::string next;                     // when finished: the command that calibrates it
+  bool live = true;         // live input (false: a log)
+  bool auto_stop = false;   // capture stops by itself when ready
+  bool finished = false;    // capture has ended (the last snapshot)
+  std::string output_dir;   // the dataset folder
+  std::string end_message;  // when finished: "wrote DIR: ..." or what went wrong
+  std::string next;         // when finished: the command that calibrates it
+  // capture --calibrate, once finished: "calibrating" while it runs, then
+  // "done" (verdict, report: the report's path on the server, "" if none)
+  // or "failed" (verdict: why).
+  std::string calibration;
+  std::string calibration_verdict;  // "good (8 of 8 cameras pass)", or what went wrong
+  std::vector<std::string> calibration_problems;
+  std::string report;                   // "/report" once served
   bool settable = false;                // POST /config sends camera settings (a live capture)
   std::vector<SentEdgeConfig> configs;  // sent from the page, oldest first
 };
