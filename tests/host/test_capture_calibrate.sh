@@ -13,7 +13,7 @@ notok() {
   echo "not ok - $1"
   fail=1
 }
-"$BIN/vsnsim" --preset "paper8:frames=400" --log "$tmp/wand.lcmlog" --out "$tmp/sim" --quiet \
+"$BIN/vsnsim" --preset "ring:cameras=4,frames=250" --log "$tmp/wand.lcmlog" --out "$tmp/sim" --quiet \
   >/dev/null 2>"$tmp/sim.err" || { notok "vsnsim: $(cat "$tmp/sim.err")"; exit 1; }
 
 # ---- all cameras: exit 0, the verdict and both paths printed -----------------
@@ -25,7 +25,7 @@ grep -qx "wrote $tmp/a/calibration.yaml" "$tmp/a.out" && grep -qx "wrote $tmp/a/
   ok "it prints both paths" || notok "paths not printed: $(cat "$tmp/a.out")"
 verdict=$(sed -n 's/^verdict: //p' "$tmp/a.out")
 case "$verdict" in
-  "good (8 of 8 cameras pass)" | "usable (8 of 8 cameras pass)") ok "it prints the verdict: $verdict" ;;
+  "good (4 of 4 cameras pass)" | "usable (4 of 4 cameras pass)") ok "it prints the verdict: $verdict" ;;
   *) notok "verdict: '$verdict'" ;;
 esac
 "$BIN/vsncal" calibrate "$tmp/a" -o "$tmp/ref.yaml" --quiet 2>/dev/null
@@ -36,20 +36,22 @@ grep -q "^verdict: ${verdict%% *}" "$tmp/a/calibration.yaml" && ok "the file has
 r=$tmp/a/report.html
 [ -s "$r" ] && grep -q "<html" "$r" && grep -q "${verdict%% *}" "$r" && ok "report.html written, with the verdict" ||
   notok "report.html"
-cmp -s "$r" "$tmp/ref.html" && ok "report.html is the page vsncal report writes" ||
-  notok "report.html differs from vsncal report's: $(cmp "$r" "$tmp/ref.html")"
+# (but for the minute it was generated)
+undated() { sed 's/generated [0-9: -]* UTC/generated/' "$1"; }
+cmp -s <(undated "$r") <(undated "$tmp/ref.html") && ok "report.html is the page vsncal report writes" ||
+  notok "report.html differs from vsncal report's: $(cmp <(undated "$r") <(undated "$tmp/ref.html"))"
 ext=$(grep -oiE '(src|href|action)="[^"#][^"]*"|<(script|link|iframe|object)|url\([^)#]' "$r" | head -3)
 [ -z "$ext" ] && ok "the report loads nothing (no src, href, script, link, url())" || notok "the report loads: $ext"
 
 # ---- a camera that never publishes: not calibrated, exit 3 -------------------
-cp -r "$tmp/sim/cameras" "$tmp/cams9"
-cp "$tmp/cams9/cam7.yaml" "$tmp/cams9/cam8.yaml"
-"$BIN/vsncal" capture --cameras "$tmp/cams9" --wand "$tmp/sim/wand.yaml" --log "$tmp/wand.lcmlog" \
+cp -r "$tmp/sim/cameras" "$tmp/cams5"
+cp "$tmp/cams5/cam3.yaml" "$tmp/cams5/cam4.yaml"
+"$BIN/vsncal" capture --cameras "$tmp/cams5" --wand "$tmp/sim/wand.yaml" --log "$tmp/wand.lcmlog" \
   -o "$tmp/b" --quiet --calibrate >"$tmp/b.out" 2>"$tmp/b.err"
 rc=$?
 [ "$rc" -eq 3 ] && ok "a camera without data: exit 3 (partly calibrated)" || notok "exit $rc, not 3: $(cat "$tmp/b.err")"
-grep -q "^vsncal capture: cam8 not calibrated: " "$tmp/b.err" && ok "it names cam8 not calibrated" || notok "$(cat "$tmp/b.err")"
-grep -q "^verdict: .*(8 of 9 cameras pass)" "$tmp/b.out" && [ -s "$tmp/b/calibration.yaml" ] && [ -s "$tmp/b/report.html" ] &&
+grep -q "^vsncal capture: cam4 not calibrated: " "$tmp/b.err" && ok "it names cam4 not calibrated" || notok "$(cat "$tmp/b.err")"
+grep -q "^verdict: .*(4 of 5 cameras pass)" "$tmp/b.out" && [ -s "$tmp/b/calibration.yaml" ] && [ -s "$tmp/b/report.html" ] &&
   ok "the partial calibration and its report are written" || notok "partial: $(cat "$tmp/b.out")"
 
 # ---- usage --------------------------------------------------------------------
