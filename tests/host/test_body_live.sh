@@ -7,6 +7,9 @@
 # recorded by lcm-logger, read back by tools/examples/print_bodies.py (the
 # venv's lcm package); stopped by SIGINT.
 set -u
+# (--no-monitor: the calibration monitor doubles the per-frame work, and under
+# ASan beside other tests track then fell behind and lost poses; the monitor
+# has its own live test, test_track_monitor_live.sh.)
 BIN=${VSN_BIN:-build/asan/bin}
 ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
 BUILD=${VSN_BUILD:-$ROOT/build}
@@ -28,7 +31,7 @@ log_pid=$!
 live_pid "$log_pid"
 ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" \
   --bodies "$tmp/ds/body0.yaml,$tmp/ds/body1.yaml,$tmp/ds/body2.yaml" \
-  --bodies-csv "$tmp/poses.csv" --window-ms 1000 >"$tmp/trk.out" 2>"$tmp/trk.err" &
+  --bodies-csv "$tmp/poses.csv" --window-ms 1000 --no-monitor >"$tmp/trk.out" 2>"$tmp/trk.err" &
 trk_pid=$!
 live_pid "$trk_pid"
 for _ in $(seq 200); do [ -n "$(ls -A "$tmp" | grep partial)" ] && break; sleep 0.05; done
