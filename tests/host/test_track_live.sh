@@ -5,6 +5,8 @@
 # subscribes, publishes vsn.markers3d_t on VSN_MARKERS3D (recorded by
 # lcm-logger) and writes the CSV; stopped by SIGINT.
 set -u
+# (--no-monitor: under ASan beside other tests the calibration monitor made
+# track fall behind; it has its own live test, test_track_monitor_live.sh.)
 BIN=${VSN_BIN:-build/asan/bin}
 . "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" trk
 
@@ -22,7 +24,7 @@ ip netns exec "$ns" lcm-logger -q --lcm-url="$URL" --channel=VSN_MARKERS3D "$tmp
 log_pid=$!
 live_pid "$log_pid"
 ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" \
-  --csv "$tmp/m.csv" >"$tmp/trk.out" 2>"$tmp/trk.err" &
+  --csv "$tmp/m.csv" --no-monitor >"$tmp/trk.out" 2>"$tmp/trk.err" &
 trk_pid=$!
 live_pid "$trk_pid"
 for _ in $(seq 200); do [ -e "$tmp/m.csv.partial" ] && break; sleep 0.05; done
