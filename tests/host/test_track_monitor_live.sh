@@ -10,7 +10,8 @@ BIN=${VSN_BIN:-build/asan/bin}
 ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
 . "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" mon
 
-# 8 s at 100 Hz, replayed at half speed (ASan beside other tests loses frames at 100 Hz).
+# 8 s at 100 Hz, replayed at a quarter speed (under ASan beside other tests track
+# fell behind at 100 Hz, and at half speed it handled 461 of 800 frames once).
 if "$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames 800 --noise 0.2 --bump 3:300:0.5:5 \
   --log "$tmp/bump.lcmlog" --out "$tmp/ds" --quiet >/dev/null 2>"$tmp/sim.err"; then
   ok "vsnsim writes the log with camera 3 bumped at trigger 300"
@@ -30,8 +31,8 @@ trk_pid=$!
 live_pid "$trk_pid"
 for _ in $(seq 200); do ls -a "$tmp" | grep -q '^\.status\.csv\..*\.partial$' && break; sleep 0.05; done
 sleep 2  # both subscribed (ASan start-up on a loaded machine)
-if ip netns exec "$ns" lcm-logplayer -s 0.5 -l "$URL" "$tmp/bump.lcmlog" >"$tmp/play.out" 2>&1; then
-  ok "lcm-logplayer replays 8 s of 8 cameras live (at half speed)"
+if ip netns exec "$ns" lcm-logplayer -s 0.25 -l "$URL" "$tmp/bump.lcmlog" >"$tmp/play.out" 2>&1; then
+  ok "lcm-logplayer replays 8 s of 8 cameras live (at a quarter speed)"
 else
   notok "lcm-logplayer: $(cat "$tmp/play.out")"
 fi
