@@ -298,8 +298,8 @@ int RunTrackCommand(int argc, char** argv) {
           calib_errors++;
       }
     };
-    monitor->on_change = [&](const CalibrationResult& c, const std::vector<int>& changed,
-                             int64_t, int64_t t_us) {
+    monitor->on_change = [&](const CalibrationResult& c, const std::vector<int>& changed, int64_t,
+                             int64_t t_us) {
       std::string path, why;
       if (!WriteCalibrationGeneration(calib_dir, c, t_us, changed, &next_number, &path, &why)) {
         std::fprintf(stderr, "vsncal track: %s\n", why.c_str());
@@ -386,11 +386,12 @@ int RunTrackCommand(int argc, char** argv) {
         static_cast<long long>(bs.lost), static_cast<long long>(bs.ambiguous));
   }
   if (!quiet && monitor) {
-    std::printf("calibration: sigma %.3f px, designed false alarms %g per camera-hour (h %.1f, "
-                "%.1f), %zu state changes, %zu new calibration files%s\n",
-                monitor->sigma_px(), monitor->options().false_alarms_per_hour,
-                monitor->threshold_offset(), monitor->threshold_scale(),
-                monitor->history().size(), written.size(), written.empty() ? "" : ":");
+    std::printf(
+        "calibration: sigma %.3f px, designed false alarms %g per camera-hour (h %.1f, "
+        "%.1f), %zu state changes, %zu new calibration files%s\n",
+        monitor->sigma_px(), monitor->options().false_alarms_per_hour, monitor->threshold_offset(),
+        monitor->threshold_scale(), monitor->history().size(), written.size(),
+        written.empty() ? "" : ":");
     for (const std::string& w : written) std::printf("  %s\n", w.c_str());
     std::fputs(CalibHistoryText(*monitor, t0_us < 0 ? 0 : t0_us).c_str(), stdout);
   }
