@@ -20,14 +20,9 @@
 #include "host/lib/calibration_io.h"
 #include "host/lib/capture.h"
 #include "host/lib/io_util.h"
+#include "host/lib/point_selection.h"
 #include "host/lib/svg.h"
 #include "host/lib/yaml_util.h"
-// The k-means++ selection (host/lib/point_selection.h) is drawn when the
-// library has it; the page says so when it does not.
-#if __has_include("host/lib/point_selection.h") && !defined(VSN_REPORT_NO_POINT_SELECTION)
-#include "host/lib/point_selection.h"
-#define VSN_REPORT_HAS_POINT_SELECTION 1
-#endif
 
 namespace vsn {
 
@@ -1787,11 +1782,6 @@ void CameraImages(Page* p) {
   // correspondences (u1, v1, u2, v2).
   std::vector<std::vector<Eigen::Vector2d>> chosen(M);
   std::vector<std::string> chosen_note(M);
-#ifndef VSN_REPORT_HAS_POINT_SELECTION
-  if (p->opt.developer)
-    h += " The k-means++ point selection is not drawn (no host/lib/point_selection.h in this "
-         "build).";
-#else
   if (p->has_rec && p->opt.developer) {
     std::vector<std::vector<std::pair<int, Eigen::Vector2d>>> views(p->rec.points.size());
     for (const auto& r : p->rec.residuals) views[r.point].push_back({r.camera, r.uv});
@@ -1837,7 +1827,6 @@ void CameraImages(Page* p) {
          std::to_string(p->opt.kmeans_points) +
          ", seed 1) picks from the correspondences with the camera's Dijkstra parent.";
   }
-#endif
   h += "</p>\n";
   h += "<div class=\"cards\">\n";
   for (int i = 0; i < M; ++i) {
