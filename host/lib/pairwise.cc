@@ -258,46 +258,97 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
       opt.ransac_sigmas * opt.pixel_sigma *
       std::sqrt(1.0 / (ca.MeanFocal() * ca.MeanFocal()) + 1.0 / (cb.MeanFocal() * cb.MeanFocal()));
   ro.max_trials = opt.ransac_max_trials;
-  ro.seed = opt.seed;
-  const RelativePoseResult rp = EstimateRelativePose(xa, xb, ro);
-  if (!rp.ok) {
-    out->why = "relative pose: " + rp.why;
-    return false;
+
+  // One relative pose and what it makes of the frames: kept are the frames
+  // (labelling) whose correspondences are all inliers, triangulated in
+  // front of both cameras; rel their scaled wand lengths' relative error.
+  struct Candidate {
+    Rigid3d unit;                                   // b_from_a, |t| = 1
+    std::vector<PairFrame> tri;                     // frames kept, triangulated
+    std::vector<std::vector<Eigen::Vector3d>> pts;  // their markers (unit baseline)
+    std::vector<double> len;                        // their wand lengths (unit baseline)
+    double spread = HUGE_VAL;  // median |rel| over the frames kept or rejected (inf); a
+                               // 2-marker frame both labellings fit counts for neither
+  };
+  const std::vector<double> offsets = wand.Offsets();
+  const double L = offsets.back();
+  std::string rp_why;
+  auto evaluate = [&](const RelativePoseResult& rp, Candidate* c) {
+    std::vector<int> fits(frames.size() * 2, 0);
+    for (size_t i = 0; i < owner.size(); ++i)
+      if (rp.inliers[i]) ++fits[2 * owner[i].first + owner[i].second];
+    c->unit = rp.b_from_a;
+    size_t rejected = 0;  // frames neither labelling fits, or behind a camera
+    for (size_t fi = 0; fi < frames.size(); ++fi) {
+      const bool h0 = fits[2 * fi] == nm, h1 = ambiguous && fits[2 * fi + 1] == nm;
+      rejected += !h0 && !h1;
+      if (h0 == h1) continue;  // neither (outlier) or both (the matching is undecided)
+      PairFrame f = frames[fi];
+      f.swap = h1;
+      if (h1) std::swap(f.uv_b[0], f.uv_b[1]), std::swap(f.x_b[0], f.x_b[1]);
+      std::vector<Eigen::Vector3d> p(nm);
+      bool good = true;
+      for (int k = 0; k < nm && good; ++k) {
+        double da, db;
+        good =
+            TriangulateBearings(c->unit, f.x_a[k], f.x_b[k], &p[k], &da, &db) && da > 0 && db > 0;
+      }
+      if (!good) {
+        ++rejected;
+        continue;
+      }
+      c->len.push_back((p[nm - 1] - p[0]).norm());
+      c->pts.push_back(std::move(p));
+      c->tri.push_back(std::move(f));
+    }
+    if (c->tri.empty()) return;
+    const double scale = L / Median(c->len);
+    std::vector<double> rel(c->len.size() + rejected, HUGE_VAL);
+    for (size_t i = 0; i < c->len.size(); ++i) rel[i] = std::abs(c->len[i] * scale - L) / L;
+    c->spread = Median(rel);
+  };
+  // The epipolar constraint alone is weak where both cameras see the wand in
+  // a narrow cone (a far camera): models tens of degrees off then fit as
+  // many bearings as the right one, and the first model whose inlier ratio
+  // ends the sampling can be such a one (annex seed 3: pair 6-12 72 deg
+  // off). The wand is rigid: of up to ransac_starts seeded runs, the pose
+  // whose frames give the most consistent wand lengths (the smallest median
+  // relative error over the frames, a frame it rejects counted as
+  // infinite) is kept. The runs stop once a second one agrees with the best
+  // (rotation within 2 deg, spread within 25 %) and both keep at least 90 %
+  // of the frames: a wrong basin can recur, but it rejects a quarter of the
+  // frames or more (annex: 55-75 %); a clean pair costs two runs.
+  Candidate best;
+  bool confirmed = false;
+  for (int start = 0; start < std::max(1, opt.ransac_starts) && !confirmed; ++start) {
+    ro.seed = opt.seed + static_cast<uint64_t>(start) * 0x9e3779b97f4a7c15ULL;
+    const RelativePoseResult rp = EstimateRelativePose(xa, xb, ro);
+    if (!rp.ok) {
+      if (rp_why.empty()) rp_why = rp.why;
+      continue;
+    }
+    Candidate c;
+    evaluate(rp, &c);
+    if (c.tri.empty()) continue;
+    if (!best.tri.empty()) {
+      const double angle =
+          Eigen::AngleAxisd(c.unit.rotation * best.unit.rotation.conjugate()).angle();
+      const size_t most = (9 * frames.size() + 9) / 10;  // (never met by a 2-marker wand)
+      confirmed = angle < 2.0 * M_PI / 180 && c.spread < 1.25 * best.spread &&
+                  best.spread < 1.25 * c.spread && c.tri.size() >= most && best.tri.size() >= most;
+    }
+    if (best.tri.empty() || c.spread < best.spread) best = std::move(c);
   }
-  // a frame (hypothesis) is kept when all its correspondences are inliers
-  std::vector<int> fits(frames.size() * 2, 0);
-  for (size_t i = 0; i < owner.size(); ++i)
-    if (rp.inliers[i]) ++fits[2 * owner[i].first + owner[i].second];
-  std::vector<PairFrame> kept;
-  for (size_t fi = 0; fi < frames.size(); ++fi) {
-    const bool h0 = fits[2 * fi] == nm, h1 = ambiguous && fits[2 * fi + 1] == nm;
-    if (h0 == h1) continue;  // neither (outlier) or both (the matching is undecided)
-    frames[fi].swap = h1;
-    if (h1)
-      std::swap(frames[fi].uv_b[0], frames[fi].uv_b[1]),
-          std::swap(frames[fi].x_b[0], frames[fi].x_b[1]);
-    kept.push_back(std::move(frames[fi]));
+  if (best.tri.empty() && !rp_why.empty()) {
+    out->why = "relative pose: " + rp_why;
+    return false;
   }
 
   // 4. scale from the wand length (eq. 9), length check
-  const Rigid3d unit = rp.b_from_a;
-  const std::vector<double> offsets = wand.Offsets();
-  const double L = offsets.back();
-  std::vector<std::vector<Eigen::Vector3d>> pts;
-  std::vector<double> len;
-  std::vector<PairFrame> tri;
-  for (PairFrame& f : kept) {
-    std::vector<Eigen::Vector3d> p(nm);
-    bool good = true;
-    for (int k = 0; k < nm && good; ++k) {
-      double da, db;
-      good = TriangulateBearings(unit, f.x_a[k], f.x_b[k], &p[k], &da, &db) && da > 0 && db > 0;
-    }
-    if (!good) continue;
-    len.push_back((p[nm - 1] - p[0]).norm());
-    pts.push_back(std::move(p));
-    tri.push_back(std::move(f));
-  }
+  const Rigid3d unit = best.unit;
+  std::vector<std::vector<Eigen::Vector3d>>& pts = best.pts;
+  std::vector<double>& len = best.len;
+  std::vector<PairFrame>& tri = best.tri;
   if (static_cast<int>(tri.size()) < opt.min_used_frames) {
     out->why = std::to_string(tri.size()) + " frames fit the epipolar geometry (need " +
                std::to_string(opt.min_used_frames) + ")";

@@ -4,7 +4,9 @@
 //   2. optionally a well-spread subset of them (k-means++ on (u1,v1,u2,v2),
 //      point_selection.h; or a random subset, or all) for speed
 //   3. bearings -> essential matrix in a seeded RANSAC (essential.h) -> R, t
-//      with |t| = 1, the decomposition in front of both cameras
+//      with |t| = 1, the decomposition in front of both cameras; up to
+//      ransac_starts runs, the pose whose frames give the most consistent
+//      wand lengths kept (a far pair's epipolar fit alone is ambiguous)
 //   4. scale from the known wand length (eq. 9): every marker triangulated,
 //      scale = L / median(|A - last|); frames whose scaled length is off by
 //      more than length_tol (1 %) are dropped (the tolerance widens to 3
@@ -66,6 +68,9 @@ struct PairwiseOptions {
   double pixel_sigma = 1.0;          // assumed pixel noise (px), sets the RANSAC threshold
   double ransac_sigmas = 5.0;        // RANSAC threshold in sigmas (tangent Sampson error)
   int ransac_max_trials = 2000;      // RANSAC trial cap
+  int ransac_starts = 8;             // seeded RANSAC runs; the pose whose frames give the most
+                                     // consistent wand lengths is kept (a far pair's epipolar
+                                     // fit alone can prefer a pose tens of degrees off)
   double length_tol = 0.01;  // frames whose scaled wand length is off by more (fraction) dropped
   int min_used_frames = 15;  // fewer frames left after RANSAC / length checks: not ok
   int ba_max_frames = 300;   // pairwise BA on at most this many of them (<= 0 or kAll:
