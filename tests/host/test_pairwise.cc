@@ -13,6 +13,7 @@
 #include "host/lib/point_selection.h"
 #include "host/lib/wand_id.h"
 #include "tests/host/synth_rig.h"
+#include "tools/vsnsim/sim.h"
 
 #include "tests/cmocka_cxx.h"  // last
 
@@ -279,12 +280,45 @@ void test_selection_comparison(void** /*state*/) {
 
 }  // namespace
 
+// A far camera that overlaps one other camera only (the annex preset): both
+// see the wand in a narrow cone, where the epipolar fit alone accepts poses
+// tens of degrees off. On seed 3 the first RANSAC run of pair 6-12 gave one
+// 72 deg off (camera 12 then 7.2 m off); the wand's rigidity picks the right
+// one. Every seed of the pair must come within a few degrees of the truth.
+void test_far_pair_wand_rigidity(void** /*state*/) {
+  vsn::sim::Scene scene;
+  vsn::sim::SimResult sim;
+  std::string err;
+  assert_true(vsn::sim::PresetScene("annex:seed=3", &scene, &err));
+  assert_true(vsn::sim::Simulate(scene, &sim, &err));
+  vsn::WandIdStats stats;
+  const vsn::WandObservations w = vsn::IdentifyWand(sim.dataset, vsn::WandIdOptions(), &stats);
+  const int a = 6, b = 12;
+  const vsn::Rigid3d truth = sim.truth.cam_from_world[b] * sim.truth.cam_from_world[a].Inverse();
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    vsn::PairwiseOptions o;
+    o.seed = seed;
+    vsn::PairCalibration p;
+    assert_true(vsn::CalibratePair(sim.dataset.cameras, w, a, b, sim.dataset.wand, o, &p));
+    const double deg =
+        Eigen::AngleAxisd(p.b_from_a.rotation * truth.rotation.conjugate()).angle() * 180 / M_PI;
+    const double centre_m = (p.b_from_a.Center() - truth.Center()).norm();
+    std::printf(
+        "annex seed 3, pair 6-12, RANSAC seed %d: rotation %.2f deg, centre %.3f m off "
+        "(%.1f m away), rms %.3f px, %d of %d frames\n",
+        static_cast<int>(seed), deg, centre_m, truth.Center().norm(), p.rms_px, p.num_used_frames,
+        p.num_common_frames);
+    assert_true(deg < 3.0);
+    assert_true(centre_m < 0.5);
+  }
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_noise_free_fisheye),   cmocka_unit_test(test_noise_free_pinhole),
       cmocka_unit_test(test_noisy_and_too_few),    cmocka_unit_test(test_all_pairs),
       cmocka_unit_test(test_two_marker_pair),      cmocka_unit_test(test_point_selection),
-      cmocka_unit_test(test_selection_comparison),
+      cmocka_unit_test(test_selection_comparison), cmocka_unit_test(test_far_pair_wand_rigidity),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
