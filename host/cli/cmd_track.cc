@@ -46,7 +46,8 @@ void PrintHelp(FILE* out) {
       "                    [--publish-url URL | --no-publish] [--csv FILE] [--duration S]\n"
       "                    [--fps F] [--window-ms MS] [--confirm N] [--gate-px PX] [--quiet]\n"
       "                    [--bodies a.yaml,b.yaml [--bodies-csv FILE]] [--http [ADDR:]PORT]\n"
-      "                    [--calib-dir DIR] [--status-csv FILE] [--no-monitor]\n\n"
+      "                    [--calib-dir DIR] [--status-csv FILE] [--no-monitor]\n"
+      "                    [--unsynchronized]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) from the edges, validates every message,\n"
       "groups the cameras' frames by hardware trigger, matches blobs across cameras by\n"
       "their epipolar geometry, triangulates every marker seen by >= 2 cameras and keeps\n"
@@ -80,6 +81,10 @@ void PrintHelp(FILE* out) {
       "                     correction_mm (also published as vsn.calib_status_t on\n"
       "                     VSN_CALIB_STATUS about once a second)\n"
       "  --no-monitor       no calibration monitoring (bump detection and camera recovery)\n"
+      "  --unsynchronized   free-running cameras (calibrate --unsynchronized): frames grouped\n"
+      "                     by common time (each board clock mapped by the calibration's\n"
+      "                     time_offset_s, time_rate_ppm), rays moved to that time by the\n"
+      "                     tracks' velocities; output stamped with it (no monitor, no bodies)\n"
       "  --quiet            no summary line\n");
 }
 
@@ -90,7 +95,7 @@ struct LcmDeleter {
 int RunTrackCommand(int argc, char** argv) {
   std::string calib_path, publish_url, csv_path, bodies_list, bodies_csv_path, http;
   std::string calib_dir, status_csv_path;
-  bool monitor_on = true;
+  bool monitor_on = true, unsynchronized = false;
   double gate_px = 3;
   int confirm = 3;
   bool quiet = false, have_publish = false, no_publish = false;
@@ -122,6 +127,8 @@ int RunTrackCommand(int argc, char** argv) {
       if (!args.Value(&status_csv_path, "a file")) return kExitUsage;
     } else if (args.Is("--no-monitor")) {
       monitor_on = false;
+    } else if (args.Is("--unsynchronized")) {
+      unsynchronized = true;
     } else if (args.Is("--confirm")) {
       if (!args.Int(&confirm, 1, 1000, "an integer 1..1000")) return kExitUsage;
     } else if (args.Is("--gate-px")) {
@@ -143,6 +150,11 @@ int RunTrackCommand(int argc, char** argv) {
   if (!bodies_csv_path.empty() && bodies_list.empty()) return usage("--bodies-csv needs --bodies");
   if (!monitor_on && (!calib_dir.empty() || !status_csv_path.empty()))
     return usage("--calib-dir and --status-csv need the monitor (not --no-monitor)");
+  if (unsynchronized && (!bodies_list.empty() || !calib_dir.empty() || !status_csv_path.empty()))
+    return usage(
+        "--unsynchronized: no --bodies, --calib-dir or --status-csv (they assume "
+        "simultaneous views)");
+  if (unsynchronized) monitor_on = false;
   std::vector<std::string> body_paths;
   if (!bodies_list.empty()) {
     size_t a = 0;
@@ -171,6 +183,16 @@ int RunTrackCommand(int argc, char** argv) {
     poses.push_back(c.cam_from_world);
     usable.push_back(c.calibrated);
     num_usable += c.calibrated ? 1 : 0;
+  }
+  bool has_clocks = false;
+  for (const CameraCalibration& c : calib.cameras)
+    has_clocks = has_clocks || c.time_offset_s != 0 || c.time_offset_std_s >= 0 || c.has_rate;
+  if (unsynchronized && !has_clocks) {
+    std::fprintf(stderr,
+                 "vsncal track: %s: --unsynchronized needs the cameras' time_offset_s "
+                 "(vsncal calibrate --unsynchronized)\n",
+                 calib_path.c_str());
+    return 1;
   }
   if (num_usable < 2) {
     std::fprintf(stderr, "vsncal track: %s: fewer than 2 calibrated cameras\n", calib_path.c_str());
@@ -258,6 +280,9 @@ int RunTrackCommand(int argc, char** argv) {
   opt.tracker.confirm_frames = confirm;
   opt.tracker.epipolar_gate_px = gate_px;
   opt.tracker.reprojection_gate_px = gate_px;
+  opt.unsynchronized = unsynchronized;
+  for (const CameraCalibration& c : calib.cameras)
+    opt.clocks.push_back({c.time_offset_s, c.time_rate});
   TrackStream stream(cameras, poses, usable, opt);
   if (!bodies.empty()) {
     BodyTrackerOptions bo;

@@ -22,6 +22,10 @@ namespace {
 constexpr double kMinRayConditioning = 1e-4;
 // A point must be at least this far in front of every camera used (m).
 constexpr double kMinDepth = 0.05;
+// Free-running cameras: the recent points a track keeps for its velocity fit
+// (besides the current one); a quadratic fit from kQuadraticFrom points on.
+constexpr size_t kRecentPoints = 6;
+constexpr size_t kQuadraticFrom = 5;
 
 // Residual (predicted - observed, px) and its Jacobian with respect to the
 // point, from the shared PointReprojection functor evaluated on jets.
@@ -120,7 +124,7 @@ bool Tracker::Refine(const std::vector<PointObservation>& obs, const std::vector
       Eigen::Vector2d r;
       Eigen::Matrix<double, 2, 3> J;
       const bool ok = VisitCameraModel(cam.camera.model, [&](auto m) {
-        return ResidualJacobian<decltype(m)>(cam.camera, pose, o.uv, X, &r, &J);
+        return ResidualJacobian<decltype(m)>(cam.camera, pose, o.uv, X + o.shift, &r, &J);
       });
       if (!ok) return false;
       (*r2)[k] = r.squaredNorm();
@@ -156,7 +160,7 @@ bool Tracker::Triangulate(const std::vector<PointObservation>& obs, Eigen::Vecto
       const Eigen::Vector3d& d = obs[i].ray;
       const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - d * d.transpose();
       A += P;
-      b += P * cams_[obs[i].camera].center;
+      b += P * (cams_[obs[i].camera].center - obs[i].shift);
     }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
     eig.computeDirect(A, Eigen::EigenvaluesOnly);
@@ -164,7 +168,8 @@ bool Tracker::Triangulate(const std::vector<PointObservation>& obs, Eigen::Vecto
     Eigen::Vector3d X = A.ldlt().solve(b);
     bool in_front = X.allFinite();
     for (int i : use)
-      in_front = in_front && (X - cams_[obs[i].camera].center).dot(obs[i].ray) > kMinDepth;
+      in_front =
+          in_front && (X + obs[i].shift - cams_[obs[i].camera].center).dot(obs[i].ray) > kMinDepth;
     Eigen::Matrix3d JtJ;
     if (in_front && Refine(obs, use, &X, &JtJ, &r2)) {
       const auto worst = std::max_element(r2.begin(), r2.end());
@@ -186,7 +191,7 @@ bool Tracker::Triangulate(const std::vector<PointObservation>& obs, Eigen::Vecto
     size_t far = 0;
     double far_d = -1;
     for (size_t k = 0; k < use.size(); ++k) {
-      const Eigen::Vector3d v = X - cams_[obs[use[k]].camera].center;
+      const Eigen::Vector3d v = X + obs[use[k]].shift - cams_[obs[use[k]].camera].center;
       const double d = (v - v.dot(obs[use[k]].ray) * obs[use[k]].ray).norm() / (v.norm() + 1e-9);
       if (d > far_d) far_d = d, far = k;
     }
@@ -195,13 +200,15 @@ bool Tracker::Triangulate(const std::vector<PointObservation>& obs, Eigen::Vecto
   return false;
 }
 
-bool Tracker::MakePoint(const std::vector<int>& blob_ids, Point* p) {
+bool Tracker::MakePoint(const std::vector<int>& blob_ids, Point* p,
+                        const Eigen::Vector3d* velocity) {
   std::vector<PointObservation> obs(blob_ids.size());
   for (size_t k = 0; k < blob_ids.size(); ++k) {
     const Blob& b = blobs_[blob_ids[k]];
     obs[k].camera = b.camera;
     obs[k].uv = b.uv;
     obs[k].ray = b.ray;
+    if (dt_ && velocity && opt_.time_shift) obs[k].shift = *velocity * (*dt_)[b.camera];
   }
   std::vector<int> kept;
   if (!Triangulate(obs, &p->x, &p->rms_px, &p->cov, &kept)) return false;
@@ -226,7 +233,9 @@ void Tracker::Predict(int64_t trigger, const std::vector<uint8_t>& present) {
     for (int c = 0; c < M; ++c) {
       if (!present[c] || !cams_[c].usable) continue;
       Eigen::Vector2d uv;
-      if (!Project(c, pred, &uv)) continue;
+      const Eigen::Vector3d at =
+          dt_ && opt_.time_shift ? Eigen::Vector3d(pred + tr.velocity * (*dt_)[c]) : pred;
+      if (!Project(c, at, &uv)) continue;
       for (int b = cam_begin_[c]; b < cam_begin_[c + 1]; ++b) {
         const double d2 = (blobs_[b].uv - uv).squaredNorm();
         if (d2 < gate * gate) cands.push_back({d2, t, b});
@@ -251,7 +260,7 @@ void Tracker::Predict(int64_t trigger, const std::vector<uint8_t>& present) {
     for (int b : ids) blobs_[b].used = -1;
     if (static_cast<int>(ids.size()) < opt_.min_cameras) continue;
     Point p;
-    if (!MakePoint(ids, &p)) continue;
+    if (!MakePoint(ids, &p, &tracks_[t].velocity)) continue;
     p.track = t;
     for (int b : p.blobs) blobs_[b].used = static_cast<int>(points_.size());
     points_.push_back(std::move(p));
@@ -294,7 +303,11 @@ void Tracker::Discover(const std::vector<uint8_t>& present) {
           const double dist = (p1 - p2).norm();
           // The gap as an angle at each camera, in that camera's pixels.
           const double ei = dist / s * cams_[ci].focal, ej = dist / t * cams_[cj].focal;
-          if (ei > gate || ej > gate) continue;
+          // Free-running cameras: the marker may have moved between the two frames.
+          const double moved =
+              dt_ ? opt_.max_speed_per_trigger * std::abs((*dt_)[ci] - (*dt_)[cj]) : 0.0;
+          if (ei > gate + moved / s * cams_[ci].focal || ej > gate + moved / t * cams_[cj].focal)
+            continue;
           const Eigen::Vector3d X = 0.5 * (p1 + p2);
           Hyp h{2, ei + ej, {a, b}};
           for (int ck = 0; ck < M; ++ck) {
@@ -338,9 +351,37 @@ void Tracker::Discover(const std::vector<uint8_t>& present) {
   }
 }
 
+Eigen::Vector3d Tracker::FitVelocity(const Track& tr, int64_t trigger,
+                                     const Eigen::Vector3d& x) const {
+  // Least squares of position against tau = trigger_i - trigger, this frame
+  // at tau = 0: a line, or a parabola from kQuadraticFrom points on; the
+  // velocity is the slope at tau = 0.
+  const size_t n = tr.recent.size() + 1;
+  if (n < 2) return Eigen::Vector3d::Zero();
+  const int k = n >= kQuadraticFrom ? 3 : 2;
+  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d AtP = Eigen::Matrix3d::Zero();  // rows: basis, columns: x, y, z
+  auto add = [&](double tau, const Eigen::Vector3d& p) {
+    const Eigen::Vector3d a(1.0, tau, tau * tau);
+    AtA.topLeftCorner(k, k) += a.head(k) * a.head(k).transpose();
+    AtP.topRows(k) += a.head(k) * p.transpose();
+  };
+  for (const auto& e : tr.recent) add(static_cast<double>(e.first - trigger), e.second - x);
+  add(0.0, Eigen::Vector3d::Zero());
+  Eigen::Matrix3d coef = Eigen::Matrix3d::Zero();
+  if (k == 3)
+    coef = AtA.ldlt().solve(AtP);
+  else
+    coef.topRows(2) = AtA.topLeftCorner(2, 2).ldlt().solve(AtP.topRows(2));
+  const Eigen::Vector3d v = coef.row(1).transpose();
+  return v.allFinite() ? v : Eigen::Vector3d::Zero();
+}
+
 void Tracker::Process(int64_t trigger, const std::vector<uint8_t>& present_in,
-                      const std::vector<std::vector<Eigen::Vector2d>>& uv, TrackFrame* out) {
+                      const std::vector<std::vector<Eigen::Vector2d>>& uv, TrackFrame* out,
+                      const std::vector<double>* dt) {
   const int M = num_cameras();
+  dt_ = dt && static_cast<int>(dt->size()) >= M ? dt : nullptr;
   std::vector<uint8_t> present(M, 0);
   out->trigger = trigger;
   out->cameras_present = 0;
@@ -418,10 +459,31 @@ void Tracker::Process(int64_t trigger, const std::vector<uint8_t>& present_in,
       tr.misses++;
       continue;
     }
-    const Point& p = points_[i];
+    Point& p = points_[i];
     const int64_t dk = trigger - tr.last_trigger;
-    tr.velocity =
-        tr.age > 0 && dk > 0 ? Eigen::Vector3d((p.x - tr.position) / dk) : Eigen::Vector3d::Zero();
+    if (dt_) {
+      // Free-running cameras: the velocity from the recent points and this
+      // one, the point solved again with it (the same blobs).
+      if (tr.age > 0) {
+        const Eigen::Vector3d v = FitVelocity(tr, trigger, p.x);
+        Point q;
+        if (opt_.time_shift && MakePoint(p.blobs, &q, &v)) {
+          p.x = q.x;
+          p.rms_px = q.rms_px;
+          p.cov = q.cov;
+          p.blobs = q.blobs;
+        }
+        tr.velocity = FitVelocity(tr, trigger, p.x);
+      } else {
+        tr.velocity.setZero();
+        tr.recent.clear();
+      }
+      tr.recent.emplace_back(trigger, p.x);
+      if (tr.recent.size() > kRecentPoints) tr.recent.erase(tr.recent.begin());
+    } else {
+      tr.velocity = tr.age > 0 && dk > 0 ? Eigen::Vector3d((p.x - tr.position) / dk)
+                                         : Eigen::Vector3d::Zero();
+    }
     tr.position = p.x;
     tr.last_trigger = trigger;
     tr.hits++;
@@ -470,6 +532,7 @@ void Tracker::Process(int64_t trigger, const std::vector<uint8_t>& present_in,
   for (const Blob& b : blobs_) out->unused_blobs += b.used < 0;
   stats_.frames++;
   stats_.markers_out += static_cast<int64_t>(out->markers.size());
+  dt_ = nullptr;
 }
 
 }  // namespace vsn

@@ -50,6 +50,12 @@ struct TrackerOptions {
   int max_coast_frames = 10;  // a confirmed track without a point is dropped after these
   int refine_iterations = 3;  // Gauss-Newton iterations on the reprojection error
   int max_hypotheses = 4000;  // cap on pair hypotheses per frame (bounds the worst case)
+  // Free-running cameras (Process with per-camera times): rays moved to the
+  // frame's time by each track's velocity (false: the naive nearest-frame
+  // grouping, for comparisons), and the fastest marker expected (metres per
+  // trigger) that widens the gates of a point not yet tracked.
+  bool time_shift = true;
+  double max_speed_per_trigger = 0.03;
 };
 
 // One output marker of a frame.
@@ -90,6 +96,10 @@ struct PointObservation {
   int camera = 0;
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();
   Eigen::Vector3d ray = Eigen::Vector3d::Zero();  // unit bearing in the world frame
+  // The point's displacement from the solved time to this observation's
+  // (free-running cameras: velocity x time difference); the observation sees
+  // x + shift. Zero for triggered cameras.
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
 };
 
 class Tracker {
@@ -101,8 +111,14 @@ class Tracker {
 
   // One frame: present[i] says whether camera i's blob list arrived, uv[i]
   // its blobs (pixels). Triggers must increase.
+  // Free-running cameras (host/lib/time_sync.h): dt[i] is camera i's frame
+  // time minus the frame's time, in trigger periods; each track's velocity
+  // (a fit over its recent points, this frame's included) moves every
+  // camera's observation to the frame's time before triangulation, solved
+  // twice (the track's last velocity, then the refit one). Null: triggered.
   void Process(int64_t trigger, const std::vector<uint8_t>& present,
-               const std::vector<std::vector<Eigen::Vector2d>>& uv, TrackFrame* out);
+               const std::vector<std::vector<Eigen::Vector2d>>& uv, TrackFrame* out,
+               const std::vector<double>* dt = nullptr);
 
   // Triangulates and refines one point; drops cameras above the gate.
   // Returns false with fewer than min_cameras left. *kept lists the
@@ -158,6 +174,8 @@ class Tracker {
     int misses = 0;  // consecutive frames without
     int age = 0;
     bool updated = false;
+    // Free-running cameras: the recent points (trigger, position), oldest first.
+    std::vector<std::pair<int64_t, Eigen::Vector3d>> recent;
   };
   struct Point {
     Eigen::Vector3d x;
@@ -169,7 +187,11 @@ class Tracker {
 
   bool Refine(const std::vector<PointObservation>& obs, const std::vector<int>& use,
               Eigen::Vector3d* x, Eigen::Matrix3d* JtJ, std::vector<double>* r2) const;
-  bool MakePoint(const std::vector<int>& blob_ids, Point* p);
+  bool MakePoint(const std::vector<int>& blob_ids, Point* p,
+                 const Eigen::Vector3d* velocity = nullptr);
+  // Free-running cameras: a track's velocity at `trigger` from its recent
+  // points and x (this frame's), metres per trigger.
+  Eigen::Vector3d FitVelocity(const Track& tr, int64_t trigger, const Eigen::Vector3d& x) const;
   void Predict(int64_t trigger, const std::vector<uint8_t>& present);
   void Discover(const std::vector<uint8_t>& present);
 
@@ -182,6 +204,7 @@ class Tracker {
   std::vector<Blob> blobs_;
   std::vector<int> cam_begin_;  // blobs of camera c: [cam_begin_[c], cam_begin_[c + 1])
   std::vector<Point> points_;
+  const std::vector<double>* dt_ = nullptr;  // this frame's camera times (free-running)
 };
 
 }  // namespace vsn

@@ -12,10 +12,20 @@ TrackStream::TrackStream(const std::vector<Camera>& cameras,
                          const std::vector<Rigid3d>& cam_from_world,
                          const std::vector<bool>& usable, const TrackStreamOptions& options)
     : usable_(usable),
+      unsynchronized_(options.unsynchronized),
       sync_([&] {
         SyncOptions s = options.sync;
         s.num_cameras = static_cast<int>(cameras.size());
         return s;
+      }()),
+      time_sync_([&] {
+        TimeSyncOptions t;
+        t.num_cameras = static_cast<int>(cameras.size());
+        t.clocks = options.clocks;
+        t.frame_period_us = options.sync.frame_period_us;
+        t.window_us = options.sync.window_us;
+        t.stale_us = options.sync.stale_us;
+        return t;
       }()),
       tracker_(cameras, cam_from_world, usable, options.tracker),
       recent_(cameras.size(),
@@ -34,6 +44,11 @@ CalibMonitor* TrackStream::EnableMonitor(const CalibrationResult& calib,
 }
 
 void TrackStream::Add(const CameraFrame& frame) {
+  if (unsynchronized_) {
+    time_sync_.Add(frame, &timed_ready_);
+    EmitTimed(frame.recv_us);
+    return;
+  }
   if (frame.camera >= 0 && frame.camera < static_cast<int>(recent_.size()) && frame.sequence >= 0)
     recent_[frame.camera][frame.sequence % kRing] = {frame.sequence, frame.t_realtime_us};
   sync_.Add(frame, &ready_);
@@ -41,11 +56,21 @@ void TrackStream::Add(const CameraFrame& frame) {
 }
 
 void TrackStream::Advance(int64_t now_us) {
+  if (unsynchronized_) {
+    time_sync_.Advance(now_us, &timed_ready_);
+    EmitTimed(now_us);
+    return;
+  }
   sync_.Advance(now_us, &ready_);
   Emit(now_us);
 }
 
 void TrackStream::Flush() {
+  if (unsynchronized_) {
+    time_sync_.Flush(&timed_ready_);
+    EmitTimed(0);
+    return;
+  }
   sync_.Flush(&ready_);
   Emit(0);
 }
@@ -71,15 +96,38 @@ void TrackStream::Emit(int64_t now_us) {
         }
       }
     }
-    tracker_.Process(f.trigger, f.present, f.uv, &out_);
-    if (on_frame) on_frame(out_, info);
-    if (monitor_) monitor_->Process(out_, f.present, f.uv, info.t_realtime_us);
-    if (bodies_) {
-      bodies_->Process(out_, &body_out_);
-      if (on_bodies) on_bodies(body_out_, info);
-    }
+    Track(f, &info, nullptr);
   }
   ready_.clear();
+}
+
+void TrackStream::EmitTimed(int64_t now_us) {
+  for (const TimedFrame& t : timed_ready_) {
+    TrackFrameInfo info;
+    info.t_host_us = now_us;
+    info.t_realtime_us = t.t_common_us;
+    const SyncedFrame& f = t.frame;
+    for (size_t c = 0; c < f.present.size(); ++c) {
+      if (!f.present[c]) {
+        if (c < usable_.size() && usable_[c]) info.cameras_missing = true;
+        continue;
+      }
+      info.num_cameras_present++;
+      if (c < 64) info.cameras_present_mask |= uint64_t{1} << c;
+    }
+    Track(f, &info, &t.dt);
+  }
+  timed_ready_.clear();
+}
+
+void TrackStream::Track(const SyncedFrame& f, TrackFrameInfo* info, const std::vector<double>* dt) {
+  tracker_.Process(f.trigger, f.present, f.uv, &out_, dt);
+  if (on_frame) on_frame(out_, *info);
+  if (monitor_) monitor_->Process(out_, f.present, f.uv, info->t_realtime_us);
+  if (bodies_) {
+    bodies_->Process(out_, &body_out_);
+    if (on_bodies) on_bodies(body_out_, *info);
+  }
 }
 
 void ToMarkersMessage(const TrackFrame& frame, const TrackFrameInfo& info, markers3d_t* msg) {

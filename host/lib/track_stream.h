@@ -15,6 +15,7 @@
 #include "host/lib/calib_monitor.h"
 #include "host/lib/lcm_input.h"
 #include "host/lib/sync.h"
+#include "host/lib/time_sync.h"
 #include "host/lib/track.h"
 #include "vsn/markers3d_t.hpp"
 #include "vsn/rigid_body_t.hpp"
@@ -33,6 +34,13 @@ struct TrackFrameInfo {
 struct TrackStreamOptions {
   SyncOptions sync;        // num_cameras is set from the cameras given
   TrackerOptions tracker;  // matching, triangulation and identities
+  // Free-running cameras (`vsncal track --unsynchronized`): frames grouped by
+  // common time (host/lib/time_sync.h; its window, stale time and period from
+  // `sync`) instead of by trigger, every camera's rays moved to the slot's
+  // time (Tracker::Process with dt); an output frame's trigger is the slot
+  // index and its t_realtime_us the slot's time on the reference clock.
+  bool unsynchronized = false;
+  std::vector<CameraClock> clocks;  // per camera, with unsynchronized
 };
 
 class TrackStream {
@@ -62,15 +70,22 @@ class TrackStream {
   std::function<void(const BodyFrame&, const TrackFrameInfo&)> on_bodies;
 
   const FrameSync& sync() const { return sync_; }
+  const TimeSync& time_sync() const { return time_sync_; }
+  bool unsynchronized() const { return unsynchronized_; }
   const Tracker& tracker() const { return tracker_; }
   const BodyTracker* body_tracker() const { return bodies_.get(); }
   CalibMonitor* monitor() const { return monitor_.get(); }
 
  private:
   void Emit(int64_t now_us);
+  void EmitTimed(int64_t now_us);
+  void Track(const SyncedFrame& f, TrackFrameInfo* info, const std::vector<double>* dt);
 
   std::vector<bool> usable_;
+  bool unsynchronized_ = false;
   FrameSync sync_;
+  TimeSync time_sync_;
+  std::vector<TimedFrame> timed_ready_;
   Tracker tracker_;
   std::vector<SyncedFrame> ready_;
   TrackFrame out_;
