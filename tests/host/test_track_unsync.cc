@@ -131,10 +131,52 @@ void test_unsynchronized_tracking_matches_triggered(void**) {
   }
 }
 
+// TimeSync alone: two cameras 0.3 periods apart, camera 1's clock 2 s off
+// (its calibration offset -2 s): every frame in its nearest slot with its dt,
+// the slot stamped with camera 0's time; a late frame dropped; the period
+// from the board clocks.
+void test_time_sync_slots(void**) {
+  using namespace vsn;
+  TimeSyncOptions o;
+  o.num_cameras = 2;
+  o.clocks = {{0.0, 0.0}, {-2.0, 0.0}};
+  TimeSync sync(o);
+  std::vector<TimedFrame> out;
+  const int64_t e = 1767225600000000;
+  auto frame = [&](int c, int64_t seq, double t_s, int64_t recv_us) {
+    CameraFrame f;
+    f.camera = c;
+    f.sequence = seq;
+    f.t_realtime_us = e + std::llround(t_s * 1e6) + (c == 1 ? 2000000 : 0);
+    f.recv_us = recv_us;
+    f.uv.emplace_back(c, seq);
+    return f;
+  };
+  for (int j = 0; j < 20; ++j) {
+    sync.Add(frame(0, j, j * 0.01, e + j * 10000 + 500), &out);
+    sync.Add(frame(1, 100 + j, j * 0.01 + 0.003, e + j * 10000 + 3500), &out);
+  }
+  sync.Add(frame(1, 99, -0.007, e + 300000), &out);  // a frame for a slot handed out
+  sync.Flush(&out);
+  assert_int_equal(out.size(), 20);
+  assert_true(std::abs(sync.stats().frame_period_us - 10000) < 1e-6);
+  assert_int_equal(sync.stats().late, 1);
+  for (size_t k = 0; k < out.size(); ++k) {
+    const TimedFrame& t = out[k];
+    assert_int_equal(t.frame.trigger, static_cast<int64_t>(k));
+    assert_true(t.frame.present[0] && t.frame.present[1]);
+    assert_true(std::abs(t.dt[0]) < 1e-9);
+    assert_true(std::abs(t.dt[1] - 0.3) < 1e-6);
+    assert_int_equal(t.t_common_us, e + static_cast<int64_t>(k) * 10000);
+    assert_true(t.frame.uv[1][0].y() == 100 + static_cast<double>(k));
+  }
+}
+
 }  // namespace
 
 int main() {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_time_sync_slots),
       cmocka_unit_test(test_unsynchronized_tracking_matches_triggered),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
