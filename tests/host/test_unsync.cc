@@ -16,6 +16,15 @@
 
 namespace {
 
+// Under ASan (`make MODE=asan`, about 20x slower) the two calibration cases
+// run on 400 frames instead of 600 (their bounds 1.22x wider; the
+// assertions against the bound are the same).
+#if defined(__SANITIZE_ADDRESS__) || defined(VSN_TEST_SMALL)
+constexpr const char* kFrames = "frames=400";
+#else
+constexpr const char* kFrames = "frames=600";
+#endif
+
 std::vector<vsn::Camera> TwoCameras() {
   vsn::Camera c;
   c.model = vsn::CameraModelId::kPlumbBob;
@@ -161,10 +170,9 @@ double ClockErrorAtMiddle(const vsn::CameraCalibration& cc, const vsn::ClockMap&
 void test_unsynchronized_calibration(void**) {
   vsn::sim::Scene scene;
   vsn::sim::SimResult sim;
-  assert_true(
-      calibtest::Sim("ring:cameras=4,frames=600,unsync=1,rate_ppm=50,clock_offset=2,"
-                     "speed=1.6,noise=0.2,seed=3",
-                     &scene, &sim));
+  assert_true(calibtest::Sim(std::string("ring:cameras=4,") + kFrames +
+                                 ",unsync=1,rate_ppm=50,clock_offset=2,speed=1.6,noise=0.2,seed=3",
+                             &scene, &sim));
   const double P = 1.0 / scene.fps;
   std::printf("wand up to %.2f m/s\n", MaxSpeed(scene));
   vsn::CalibrateOptions opt;
@@ -227,8 +235,8 @@ void test_unsynchronized_calibration(void**) {
 void test_unsynchronized_on_triggered(void**) {
   vsn::sim::Scene scene;
   vsn::sim::SimResult sim;
-  assert_true(
-      calibtest::Sim("ring:cameras=4,frames=600,timestamps=1,noise=0.5,seed=5", &scene, &sim));
+  assert_true(calibtest::Sim(
+      std::string("ring:cameras=4,") + kFrames + ",timestamps=1,noise=0.5,seed=5", &scene, &sim));
   const double P = 1.0 / scene.fps;
   vsn::CalibrateOptions opt;
   vsn::CalibrationResult sync, unsync;
