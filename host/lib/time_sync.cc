@@ -30,6 +30,8 @@ void TimeSync::Add(const CameraFrame& frame, std::vector<TimedFrame>* out) {
   }
   if (P_ <= 0) {
     held_.push_back(frame);
+    // Bounded while no camera's sequence and clock advance together.
+    if (static_cast<int>(held_.size()) > opt_.max_pending_slots) held_.erase(held_.begin());
     // The period: the median board-clock step per frame of the first camera
     // with enough messages.
     std::vector<double> steps;

@@ -45,6 +45,11 @@ CalibMonitor* TrackStream::EnableMonitor(const CalibrationResult& calib,
 
 void TrackStream::Add(const CameraFrame& frame) {
   if (unsynchronized_) {
+    // A camera without a calibration has no clock either: its frames would
+    // land in arbitrary slots.
+    if (frame.camera < 0 || frame.camera >= static_cast<int>(usable_.size()) ||
+        !usable_[frame.camera])
+      return;
     time_sync_.Add(frame, &timed_ready_);
     EmitTimed(frame.recv_us);
     return;
