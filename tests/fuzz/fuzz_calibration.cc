@@ -3,16 +3,12 @@
 // bound. What parses must satisfy the checks the reader promises.
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 
 #include "host/lib/calibration_io.h"
+#include "tests/fuzz/fuzz_require.h"
 
-namespace {
-void Require(bool ok) {
-  if (!ok) std::abort();
-}
-}  // namespace
+using vsn_fuzz::Require;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size > 1 << 16) return 0;

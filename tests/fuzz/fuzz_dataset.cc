@@ -4,18 +4,14 @@
 // the input, never crash. What parses must satisfy the documented checks.
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "host/lib/camera.h"
 #include "host/lib/dataset.h"
+#include "tests/fuzz/fuzz_require.h"
 
-namespace {
-void Require(bool ok) {
-  if (!ok) std::abort();
-}
-}  // namespace
+using vsn_fuzz::Require;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1 || size > 1 << 16) return 0;

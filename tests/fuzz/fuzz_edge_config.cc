@@ -1,11 +1,10 @@
 // Fuzzes the host's configs as an edge receives them: the checked decoder
-// of vsn.edge_config_t, then config_handle() of edge/config.c on the same
-// bytes (on a per-camera and on the broadcast channel). A buffer that passes
-// the check must re-encode to exactly the same bytes and satisfy every range;
-// config_handle() must leave a valid detector config, and apply nothing
-// from a buffer the check refuses.
+// of vsn.edge_config_t (checked_roundtrip.h: a buffer that passes the check
+// re-encodes to exactly the same bytes and satisfies every range), then
+// config_handle() of edge/config.c on the same bytes (on a per-camera and on
+// the broadcast channel): it must leave a valid detector config, and apply
+// nothing from a buffer the check refuses.
 #include <cstdint>
-#include <cstdlib>
 #include <cstring>
 #include <initializer_list>
 
@@ -14,13 +13,12 @@ extern "C" {
 #include "proto/vsn_check_edge_config.h"
 #include "vsn_edge_config_t.h"
 }
+#include "tests/fuzz/checked_roundtrip.h"
 #include "vsn/edge_config_t.hpp"
 
 namespace {
 
-void Require(bool ok) {
-  if (!ok) std::abort();
-}
+using vsn_fuzz::Require;
 
 int SetExposure(void*, int32_t us, char*, int) {
   return us > 100000 ? -22 : 0;
@@ -31,19 +29,14 @@ int SetExposure(void*, int32_t us, char*, int) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size > 1 << 12) return 0;
   const int len = static_cast<int>(size);
-  char err[128];
-  vsn_edge_config_t c;
-  const bool valid = vsn_edge_config_decode_checked(data, len, &c, err, sizeof err) == 0;
-  if (valid) {
-    Require(len == VSN_EDGE_CONFIG_BYTES);
-    Require(c.fields != 0 && (c.fields & ~VSN_EDGE_CONFIG_T_FIELDS_ALL) == 0 && c.sequence > 0);
-    uint8_t out[VSN_EDGE_CONFIG_BYTES];
-    Require(vsn_edge_config_t_encode(out, 0, len, &c) == len);
-    Require(std::memcmp(out, data, size) == 0);
-    vsn::edge_config_t cpp;
-    Require(cpp.decode(data, 0, len) == len);
-    Require(cpp.encode(out, 0, len) == len && std::memcmp(out, data, size) == 0);
-  }
+  const vsn_fuzz::CCodec<vsn_edge_config_t> codec = {
+      vsn_edge_config_decode_checked, vsn_edge_config_t_encoded_size, vsn_edge_config_t_encode,
+      vsn_edge_config_t_decode_cleanup};
+  const bool valid = vsn_fuzz::CheckedRoundTrip<vsn::edge_config_t>(
+      codec, data, len, [len](const vsn_edge_config_t& c) {
+        Require(len == VSN_EDGE_CONFIG_BYTES);
+        Require(c.fields != 0 && (c.fields & ~VSN_EDGE_CONFIG_T_FIELDS_ALL) == 0 && c.sequence > 0);
+      });
   for (const char* channel : {"VSN_CONFIG_3", "VSN_CONFIG_all"}) {
     config_t cf;
     config_init(&cf, nullptr, 3);

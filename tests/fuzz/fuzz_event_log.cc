@@ -3,19 +3,15 @@
 // input's size per event, account for every byte (events + skipped = size),
 // and hand out only events whose lengths fit.
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 
 #include <sys/mman.h>
 #include <unistd.h>
 
 #include "host/lib/event_log.h"
+#include "tests/fuzz/fuzz_require.h"
 
-namespace {
-void Require(bool ok) {
-  if (!ok) std::abort();
-}
-}  // namespace
+using vsn_fuzz::Require;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size > 1 << 20) return 0;

@@ -1,40 +1,20 @@
-// Fuzzes the checked decoder of vsn.rigid_body_t (VSN_BODIES), in C and C++:
-// a buffer that passes vsn_rigid_body_check() must decode with both
-// generated decoders and re-encode to exactly the same bytes; anything else
-// must be refused.
+// Fuzzes the checked decoder of vsn.rigid_body_t (VSN_BODIES), in C and C++
+// (checked_roundtrip.h).
 #include <cstdint>
-#include <cstdlib>
-#include <cstring>
-#include <vector>
 
 #include "proto/vsn_check_rigid_body.h"
+#include "tests/fuzz/checked_roundtrip.h"
 #include "vsn/rigid_body_t.hpp"
 #include "vsn_rigid_body_t.h"
 
-namespace {
-
-void Require(bool ok) {
-  if (!ok) std::abort();
-}
-
-}  // namespace
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size > 1 << 16) return 0;
-  const int len = static_cast<int>(size);
-  char err[128];
-  vsn_rigid_body_t c;
-  if (vsn_rigid_body_decode_checked(data, len, &c, err, sizeof err) != 0) return 0;
-  Require(c.num_bodies >= 0 && c.num_bodies <= VSN_RIGID_BODY_T_MAX_BODIES);
-  std::vector<uint8_t> out(static_cast<size_t>(vsn_rigid_body_t_encoded_size(&c)));
-  Require(static_cast<int>(out.size()) == len);
-  Require(vsn_rigid_body_t_encode(out.data(), 0, len, &c) == len);
-  Require(std::memcmp(out.data(), data, static_cast<size_t>(len)) == 0);
-  vsn_rigid_body_t_decode_cleanup(&c);
-  vsn::rigid_body_t cpp;
-  Require(cpp.decode(data, 0, len) == len);
-  Require(cpp.getEncodedSize() == len);
-  Require(cpp.encode(out.data(), 0, len) == len);
-  Require(std::memcmp(out.data(), data, static_cast<size_t>(len)) == 0);
+  const vsn_fuzz::CCodec<vsn_rigid_body_t> codec = {
+      vsn_rigid_body_decode_checked, vsn_rigid_body_t_encoded_size, vsn_rigid_body_t_encode,
+      vsn_rigid_body_t_decode_cleanup};
+  vsn_fuzz::CheckedRoundTrip<vsn::rigid_body_t>(
+      codec, data, static_cast<int>(size), [](const vsn_rigid_body_t& c) {
+        vsn_fuzz::Require(c.num_bodies >= 0 && c.num_bodies <= VSN_RIGID_BODY_T_MAX_BODIES);
+      });
   return 0;
 }

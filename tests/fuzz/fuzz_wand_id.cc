@@ -3,16 +3,15 @@
 // labels must be distinct blobs that satisfy the geometric tests.
 #include <array>
 #include <cstdint>
-#include <cstdlib>
 #include <vector>
 
 #include "host/lib/camera.h"
 #include "host/lib/wand_id.h"
+#include "tests/fuzz/fuzz_require.h"
+
+using vsn_fuzz::Require;
 
 namespace {
-void Require(bool ok) {
-  if (!ok) std::abort();
-}
 
 vsn::Camera MakeCamera(bool fisheye) {
   vsn::Camera c;
