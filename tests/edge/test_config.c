@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include "edge/config.h"
+#include "tests/proto/edge_config_example.h"
 #include "vsn_edge_config_t.h"
 
 static int exposure_calls;
@@ -51,30 +52,14 @@ static int send(fixture_t *f, const char *channel, const vsn_edge_config_t *m) {
   return config_handle(&f->c, channel, buf, n, &f->t);
 }
 
-static vsn_edge_config_t msg(int cam, int64_t seq, int32_t fields) {
-  vsn_edge_config_t m;
-  memset(&m, 0, sizeof(m));
-  m.camera_id = (int16_t)cam;
-  m.sequence = seq;
-  m.fields = fields;
-  m.threshold = 120;
-  m.min_area = 3;
-  m.max_area = 50;
-  m.exposure_us = 400;
-  m.gain = 2;
-  m.frame_rate = 30;
-  m.mask_command = VSN_EDGE_CONFIG_T_MASK_LEARN;
-  m.save_command = VSN_EDGE_CONFIG_T_SAVE_START;
-  return m;
-}
-
 static void test_applies_and_ignores_repeats(void **state) {
   (void)state;
   fixture_t f;
   setup(&f);
-  vsn_edge_config_t m = msg(3, 100,
-                            VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_MIN_AREA |
-                                VSN_EDGE_CONFIG_T_FIELD_MAX_AREA | VSN_EDGE_CONFIG_T_FIELD_MASK);
+  vsn_edge_config_t m =
+      edge_config_example(3, 100,
+                          VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_MIN_AREA |
+                              VSN_EDGE_CONFIG_T_FIELD_MAX_AREA | VSN_EDGE_CONFIG_T_FIELD_MASK);
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_APPLIED);
   assert_int_equal(f.det.threshold, 120);
   assert_int_equal(f.det.min_area, 3);
@@ -90,7 +75,7 @@ static void test_applies_and_ignores_repeats(void **state) {
   assert_int_equal(f.det.threshold, 120);
   assert_int_equal(f.c.applied, 1);
   /* To every camera. */
-  m = msg(VSN_EDGE_CONFIG_T_ALL_CAMERAS, 101, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD);
+  m = edge_config_example(VSN_EDGE_CONFIG_T_ALL_CAMERAS, 101, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD);
   m.threshold = 70;
   assert_int_equal(send(&f, "VSN_CONFIG_all", &m), CONFIG_APPLIED);
   assert_int_equal(f.det.threshold, 70);
@@ -101,9 +86,10 @@ static void test_refuses_what_the_source_lacks(void **state) {
   (void)state;
   fixture_t f;
   setup(&f);
-  vsn_edge_config_t m = msg(3, 5,
-                            VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_EXPOSURE |
-                                VSN_EDGE_CONFIG_T_FIELD_GAIN | VSN_EDGE_CONFIG_T_FIELD_SAVE_FRAMES);
+  vsn_edge_config_t m =
+      edge_config_example(3, 5,
+                          VSN_EDGE_CONFIG_T_FIELD_THRESHOLD | VSN_EDGE_CONFIG_T_FIELD_EXPOSURE |
+                              VSN_EDGE_CONFIG_T_FIELD_GAIN | VSN_EDGE_CONFIG_T_FIELD_SAVE_FRAMES);
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_APPLIED);
   assert_int_equal(f.det.threshold, 120); /* the rest is applied */
   assert_int_equal(f.c.refused_fields, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE |
@@ -117,19 +103,19 @@ static void test_refuses_what_the_source_lacks(void **state) {
   assert_int_equal(f.c.save_request, 0);
   /* A source with an exposure setter: in range applied, out of range refused. */
   f.t.set_exposure = fake_set_exposure;
-  m = msg(3, 6, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE);
+  m = edge_config_example(3, 6, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE);
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_APPLIED);
   assert_int_equal(f.exposure_us, 400);
   assert_int_equal(f.c.refused_fields, 0);
   assert_string_equal(f.c.refused_text, "");
-  m = msg(3, 7, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE);
+  m = edge_config_example(3, 7, VSN_EDGE_CONFIG_T_FIELD_EXPOSURE);
   m.exposure_us = 9000;
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_APPLIED);
   assert_int_equal(f.exposure_us, 400);
   assert_non_null(strstr(f.c.refused_text, "out of the driver's range"));
   assert_int_equal(exposure_calls, 2);
   /* Areas that together make no detector: refused, the old ones kept. */
-  m = msg(3, 8, VSN_EDGE_CONFIG_T_FIELD_MIN_AREA);
+  m = edge_config_example(3, 8, VSN_EDGE_CONFIG_T_FIELD_MIN_AREA);
   m.min_area = 1000;
   f.det.max_area = 100;
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_APPLIED);
@@ -141,9 +127,11 @@ static void test_malformed_counted_never_applied(void **state) {
   (void)state;
   fixture_t f;
   setup(&f);
-  vsn_edge_config_t m = msg(4, 10, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD); /* another camera's id */
+  vsn_edge_config_t m =
+      edge_config_example(4, 10, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD); /* another camera's id */
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_MALFORMED);
-  m = msg(3, 10, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD); /* our id on the broadcast channel */
+  m = edge_config_example(3, 10,
+                          VSN_EDGE_CONFIG_T_FIELD_THRESHOLD); /* our id on the broadcast channel */
   assert_int_equal(send(&f, "VSN_CONFIG_all", &m), CONFIG_MALFORMED);
   m.threshold = 300;
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_MALFORMED);
@@ -160,7 +148,7 @@ static void test_malformed_counted_never_applied(void **state) {
   assert_int_equal(f.det.threshold, blobs_config_default().threshold);
   assert_true(strlen(f.c.malformed_text) > 0);
   /* A good one after them still applies. */
-  m = msg(3, 11, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD);
+  m = edge_config_example(3, 11, VSN_EDGE_CONFIG_T_FIELD_THRESHOLD);
   assert_int_equal(send(&f, "VSN_CONFIG_3", &m), CONFIG_APPLIED);
   assert_int_equal(f.det.threshold, 120);
 }

@@ -11,23 +11,12 @@
 #include <cmocka.h>
 
 #include "proto/vsn_check_edge_config.h"
+#include "tests/proto/edge_config_example.h"
 #include "vsn_edge_config_t.h"
 
+/* A config with every field set (edge_config_example.h). */
 static vsn_edge_config_t good(void) {
-  vsn_edge_config_t m;
-  memset(&m, 0, sizeof(m));
-  m.camera_id = 3;
-  m.sequence = 1767225600000000LL;
-  m.fields = VSN_EDGE_CONFIG_T_FIELDS_ALL;
-  m.threshold = 60;
-  m.min_area = 2;
-  m.max_area = 400;
-  m.exposure_us = 400;
-  m.gain = 2.0f;
-  m.frame_rate = 100.0f;
-  m.mask_command = VSN_EDGE_CONFIG_T_MASK_LEARN;
-  m.save_command = VSN_EDGE_CONFIG_T_SAVE_STOP;
-  return m;
+  return edge_config_example(3, 1767225600000000LL, VSN_EDGE_CONFIG_T_FIELDS_ALL);
 }
 
 /* Encodes m and returns the checked decode's result (reason in err). */
@@ -46,7 +35,7 @@ static void test_good_config(void **state) {
   assert_int_equal(round_trip(&m, &d, err, sizeof err), 0);
   assert_int_equal(d.camera_id, 3);
   assert_true(d.sequence == m.sequence);
-  assert_int_equal(d.threshold, 60);
+  assert_int_equal(d.threshold, 120);
   assert_int_equal(d.exposure_us, 400);
   /* ALL_CAMERAS, and one field with the others' values garbage. */
   m.camera_id = VSN_EDGE_CONFIG_T_ALL_CAMERAS;
