@@ -9,10 +9,7 @@
 // median < 1 ms, 99th percentile < 5 ms. JSON in $VSN_BENCH_DIR/bodies.json.
 #include <lcm/lcm.h>
 
-#include <time.h>
-
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -20,34 +17,21 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/lcm_input.h"
 #include "host/lib/track_stream.h"
+#include "tools/bench/latency_bench.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
-#include "vsn/blob_list_t.hpp"
 #include "vsn/markers3d_t.hpp"
 #include "vsn/rigid_body_t.hpp"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using vsn::bench::Clock;
+using vsn::bench::Percentile;
+using vsn::bench::ThreadCpuUs;
+using vsn::bench::Us;
 
-double Us(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::micro>(b - a).count();
-}
-
-double ThreadCpuUs() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(std::ceil(p * v.size())) - 1);
-  return v[i];
-}
+constexpr const char* kName = "body_bench";
 
 }  // namespace
 
@@ -73,44 +57,12 @@ int main() {
     return 1;
   }
   // The edges' messages, encoded as they arrive (camera order within a trigger).
-  std::vector<std::vector<std::vector<uint8_t>>> msgs(kFrames,
-                                                      std::vector<std::vector<uint8_t>>(M));
-  std::vector<std::string> channels;
-  for (int c = 0; c < M; ++c) channels.push_back("VSN_BLOBS_" + std::to_string(c));
   int64_t blobs_total = 0;
-  for (int k = 0; k < kFrames; ++k)
-    for (int c = 0; c < M; ++c) {
-      vsn::blob_list_t m;
-      m.camera_id = static_cast<int16_t>(c);
-      m.sequence = k + 100 * c;
-      m.t_mono_us = 1000000 + k * 10000;
-      m.t_realtime_us = scene.epoch_us + k * 10000;
-      m.exposure_us = 500;
-      m.gain = 1;
-      m.width = static_cast<int16_t>(scene.cameras[c].camera.width);
-      m.height = static_cast<int16_t>(scene.cameras[c].camera.height);
-      m.threshold = 40;
-      m.flags = 0;
-      m.frames_dropped = 0;
-      for (const auto& p : run.frames[k].uv[c]) {
-        vsn::blob_t b{};
-        b.u = static_cast<float>(p.x());
-        b.v = static_cast<float>(p.y());
-        b.area = 10;
-        m.blobs.push_back(b);
-      }
-      m.num_blobs = static_cast<int16_t>(m.blobs.size());
-      blobs_total += m.num_blobs;
-      msgs[k][c].resize(m.getEncodedSize());
-      m.encode(msgs[k][c].data(), 0, static_cast<int>(msgs[k][c].size()));
-    }
+  const auto msgs = bench::EncodeBlobMessages(scene, run, kFrames, &blobs_total);
 
   std::vector<Camera> cams;
   std::vector<Rigid3d> poses;
-  for (const auto& c : scene.cameras) {
-    cams.push_back(c.camera);
-    poses.push_back(c.cam_from_world);
-  }
+  bench::SceneCameras(scene, &cams, &poses);
   // The machine is shared: every trigger sequence is replayed kRuns times
   // through a fresh pipeline (deterministic: the same work each time) and
   // each trigger's latency is its smallest over the runs, which removes
@@ -125,8 +77,8 @@ int main() {
   }
   const int kRuns = 5;
   // Pass 0: markers only (to vsn.markers3d_t); pass 1: with the bodies.
-  std::vector<double> best_markers(kFrames, 1e30);
-  std::vector<double> best(kFrames, 1e30), raw, cpu, decode;
+  std::vector<double> best_markers(kFrames, bench::kUntimed);
+  std::vector<double> best(kFrames, bench::kUntimed), raw, cpu, decode;
   int64_t markers_out = 0, published = 0, poses_out = 0;
   for (int rep = 0; rep < 2 * kRuns; ++rep) {
     const bool with_bodies = rep >= kRuns;
@@ -165,33 +117,14 @@ int main() {
       t_pub = Clock::now();
       cpu_pub = ThreadCpuUs();
     };
-    CameraFrame frame;
-    BadReason reason;
-    std::string why;
+    bench::TriggerFeeder feeder(kName, cams);
     for (int k = 0; k < kFrames; ++k) {
       const int64_t recv = scene.epoch_us + k * 10000 + 2000;
-      if (rep == 0) {  // baseline: validation + decode of the trigger's 8 messages
-        const auto d0 = Clock::now();
-        for (int c = 0; c < M; ++c)
-          ParseBlobList(channels[c], msgs[k][c].data(), static_cast<int>(msgs[k][c].size()),
-                        recv + c, cams, &frame, &reason, &why);
-        decode.push_back(Us(d0, Clock::now()));
-      }
+      // baseline: validation + decode of the trigger's 8 messages
+      if (rep == 0) decode.push_back(feeder.DecodeUs(msgs[k], recv));
       // The pipeline: cameras 0..M-2, then the timed last camera.
       double cpu_last = 0;
-      for (int c = 0; c < M; ++c) {
-        if (c == M - 1) {
-          t_last = Clock::now();
-          cpu_last = ThreadCpuUs();
-        }
-        t_pub = Clock::time_point();
-        if (!ParseBlobList(channels[c], msgs[k][c].data(), static_cast<int>(msgs[k][c].size()),
-                           recv + c, cams, &frame, &reason, &why)) {
-          std::fprintf(stderr, "body_bench: bad message: %s\n", why.c_str());
-          return 1;
-        }
-        stream.Add(frame);
-      }
+      if (!feeder.Feed(&stream, msgs[k], recv, &t_last, &cpu_last, &t_pub)) return 1;
       if (t_pub == Clock::time_point()) continue;  // not handed out at the last message
       const double us = Us(t_last, t_pub);
       if (!with_bodies) {
@@ -205,15 +138,8 @@ int main() {
     stream.Flush();
     lcm_destroy(lcm);
   }
-  std::vector<double> latency, latency_markers;
-  for (double v : best)
-    if (v < 1e29) latency.push_back(v);
-  for (double v : best_markers)
-    if (v < 1e29) latency_markers.push_back(v);
-  const int slowest = static_cast<int>(
-      std::max_element(best.begin(), best.end(),
-                       [](double x, double y) { return (x < 1e29 ? x : 0) < (y < 1e29 ? y : 0); }) -
-      best.begin());
+  const std::vector<double> latency = bench::Timed(best),
+                            latency_markers = bench::Timed(best_markers);
 
   const double med = Percentile(latency, 0.5), p99 = Percentile(latency, 0.99),
                mx = Percentile(latency, 1.0), dec = Percentile(decode, 0.5);
@@ -226,27 +152,13 @@ int main() {
   std::printf("%-52s %10s %10s %10s\n", "", "median", "p99", "max");
   std::printf("%-52s %8.1f us %7.1f us %7.1f us\n",
               "latency: last camera's message -> rigid_body_t", med, p99, mx);
-  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "  markers only: -> markers3d_t (no bodies)",
-              Percentile(latency_markers, 0.5), Percentile(latency_markers, 0.99),
-              Percentile(latency_markers, 1.0));
-  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "  raw (all runs, with preemption)",
-              Percentile(raw, 0.5), Percentile(raw, 0.99), Percentile(raw, 1.0));
-  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "  thread CPU time (all runs)",
-              Percentile(cpu, 0.5), Percentile(cpu, 0.99), Percentile(cpu, 1.0));
-  std::printf("%-52s %8.1f us %7.1f us %7.1f us\n", "baseline: validate + decode the 8 messages",
-              dec, Percentile(decode, 0.99), Percentile(decode, 1.0));
-  std::printf("slowest trigger: %d (%.1f us)\n", slowest, best[slowest]);
-  std::printf(
-      "targets: median < 1000 us, p99 < 5000 us: %s (%zu triggers timed, best of %d runs, %lld "
-      "published)\n",
-      pass ? "met" : "NOT MET", latency.size(), kRuns, static_cast<long long>(published));
-  const char* dir = std::getenv("VSN_BENCH_DIR");
-  const std::string path = std::string(dir ? dir : "build/bench") + "/bodies.json";
-  FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) {
-    std::fprintf(stderr, "body_bench: cannot write %s\n", path.c_str());
-    return 1;
-  }
+  bench::PrintRow("  markers only: -> markers3d_t (no bodies)", latency_markers);
+  bench::PrintRow("  raw (all runs, with preemption)", raw);
+  bench::PrintRow("  thread CPU time (all runs)", cpu);
+  bench::PrintRow("baseline: validate + decode the 8 messages", decode);
+  bench::PrintTargets(best, pass, latency.size(), kRuns, published);
+  FILE* f = bench::OpenBenchJson(kName, "bodies.json");
+  if (!f) return 1;
   std::fprintf(f,
                "{\n  \"benchmark\": \"bodies\",\n  \"cameras\": %d,\n  \"bodies\": %d,\n"
                "  \"markers_per_body\": %d,\n  \"markers_only_latency_median_us\": %.2f,\n"
