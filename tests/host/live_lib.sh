@@ -10,6 +10,9 @@
 #                       route; when it cannot (not root) prints an
 #                       "ok - # SKIP WHAT" line and returns 1
 #   nsx CMD ...         run CMD inside the namespace
+#   live_frames DIR     PGM frames for vsn-edge --images: DIR/f000000..f001500.pgm,
+#                       64x48, background 10, a 3x3 marker of 100 DN at x 10, y 20
+#                       and one of 200 DN at x 40, y 10 (hard links of one frame)
 # At exit the processes are stopped, the namespace deleted and the folder
 # removed (kept with KEEP=1).
 tmp=$(mktemp -d "/tmp/vsn_$1.XXXXXX")
@@ -31,6 +34,19 @@ live_netns_up() {
     return 1
   fi
   nsx ip link set lo up && nsx ip route add 224.0.0.0/4 dev lo
+}
+live_frames() {
+  mkdir -p "$1"
+  LC_ALL=C awk 'BEGIN {
+    printf "P5\n64 48\n255\n";
+    for (y = 0; y < 48; y++) for (x = 0; x < 64; x++) {
+      v = 10;
+      if (x >= 10 && x < 13 && y >= 20 && y < 23) v = 100;
+      if (x >= 40 && x < 43 && y >= 10 && y < 13) v = 200;
+      printf "%c", v;
+    } }' >"$1/f000000.pgm"
+  local i
+  for i in $(seq 1 1500); do ln "$1/f000000.pgm" "$1/$(printf 'f%06d' "$i").pgm"; done
 }
 live_cleanup() {
   local p

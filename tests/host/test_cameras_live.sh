@@ -15,16 +15,7 @@ DUMP=$BUILD/tests/edge/vsn_blobs_dump
 . "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" cams
 
 # Frames: 64x48, background 10, a 3x3 marker of 100 DN and one of 200 DN.
-mkdir -p "$tmp/frames"
-LC_ALL=C awk 'BEGIN {
-  printf "P5\n64 48\n255\n";
-  for (y = 0; y < 48; y++) for (x = 0; x < 64; x++) {
-    v = 10;
-    if (x >= 10 && x < 13 && y >= 20 && y < 23) v = 100;
-    if (x >= 40 && x < 43 && y >= 10 && y < 13) v = 200;
-    printf "%c", v;
-  } }' >"$tmp/frames/f000000.pgm"
-for i in $(seq 1 1500); do ln "$tmp/frames/f000000.pgm" "$tmp/frames/$(printf 'f%06d' "$i").pgm"; done
+live_frames "$tmp/frames"
 
 live_netns_up "live cameras" || exit 0
 

@@ -11,67 +11,37 @@
 # no console error; the exit status is what vsncal calibrate DIR gives.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
-DRIVER=$ROOT/tests/host/console_browser.py
-tmp=$(mktemp -d /tmp/vsn_console_cal.XXXXXX)
-ns=vsncal$$
-fail=0
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  ip netns del "$ns" 2>/dev/null
-  [ -n "${KEEP:-}" ] || rm -rf "$tmp"
-}
-trap cleanup EXIT
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-CHROMIUM=$(command -v chromium || command -v chromium-browser || true)
-URL="udpm://239.255.76.67:7667?ttl=0"
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/console_lib.sh" cal
 ADDR=10.200.0.1
 FRAMES=500
 LINGER=10
 
 "$BIN/vsnsim" --preset "paper8:frames=$FRAMES" --log "$tmp/wand.lcmlog" --out "$tmp/sim" \
   --quiet >/dev/null 2>"$tmp/sim.err" || { notok "vsnsim: $(cat "$tmp/sim.err")"; exit 1; }
-if ! ip netns add "$ns" 2>/dev/null; then
-  echo "ok - # SKIP capture --calibrate page: cannot create a network namespace (not root?)"
-  exit $fail
-fi
-nsx() { ip netns exec "$ns" "$@"; }
-nsx ip link set lo up
+live_netns_up "capture --calibrate page" || exit $fail
 nsx ip addr add "$ADDR/32" dev lo
-nsx ip route add 224.0.0.0/4 dev lo
-code() { nsx curl -s -o /dev/null -w '%{http_code}' "$@"; }
 
 nsx "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \
   --lcm-url "$URL" -o "$tmp/a" --quiet --http "$ADDR:8080" --auto-stop --calibrate --linger $LINGER \
   --min-frames 60 --min-coverage 0.08 --window-ms 1000 >"$tmp/a.out" 2>"$tmp/a.err" &
 a_pid=$!
-pids+=("$a_pid")
-url=
-for _ in $(seq 200); do
-  url=$(sed -n 's/^vsncal capture: live page at //p' "$tmp/a.err")
-  [ -n "$url" ] && break
-  sleep 0.05
-done
+live_pid "$a_pid"
+url=$(page_url "$tmp/a.err") || url=
 token=${url##*token=}
 base="http://$ADDR:8080"
 for _ in $(seq 100); do [ "$(code "$base/state?token=$token")" = 200 ] && break; sleep 0.1; done
 [ "$(code "$base/report?token=$token")" = 404 ] && ok "no report before the calibration (404)" || notok "/report before: $(code "$base/report?token=$token")"
 nsx curl -s -N --max-time 60 "$base/events?token=$token" >"$tmp/events.txt" 2>/dev/null &
-pids+=($!)
+live_pid "$!"
 
 if [ -z "$CHROMIUM" ]; then
   notok "chromium not installed (make deps)"
   (sleep 0.5; nsx lcm-logplayer -s 0.5 -l "$URL" "$tmp/wand.lcmlog" >"$tmp/play.out" 2>&1) &
-  pids+=($!)
+  live_pid "$!"
 else
   (for _ in $(seq 300); do [ -e "$tmp/page.up" ] && break; sleep 0.1; done
    sleep 0.5; nsx lcm-logplayer -s 0.5 -l "$URL" "$tmp/wand.lcmlog" >"$tmp/play.out" 2>&1) &
-  pids+=($!)
+  live_pid "$!"
   expr='(() => { const v = document.getElementById("calverdict"), a = document.getElementById("reportlink");
     if (!v || document.getElementById("conn").textContent === "connecting…") return null;
     const st = document.getElementById("calbox").hidden ? "" : v.dataset.state || "";

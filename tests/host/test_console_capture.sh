@@ -13,10 +13,7 @@
 # refused (403) without it and obeyed with it.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
-DRIVER=$ROOT/tests/host/console_browser.py
-. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" con
-CHROMIUM=$(command -v chromium || command -v chromium-browser || true)
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/console_lib.sh" con
 ADDR=10.200.0.1
 FRAMES=500
 
@@ -29,22 +26,6 @@ else
 fi
 live_netns_up "live page" || exit $fail
 nsx ip addr add "$ADDR/32" dev lo
-# SIGINT, then at most 20 s for the process to end (SIGKILL after).
-interrupt() {
-  kill -INT "$1" 2>/dev/null
-  for _ in $(seq 200); do kill -0 "$1" 2>/dev/null || break; sleep 0.1; done
-  kill -0 "$1" 2>/dev/null && { echo "# $1 ignored SIGINT: killed"; kill -KILL "$1"; }
-}
-code() { nsx curl -s -o /dev/null -w '%{http_code}' "$@"; }
-# The URL a capture printed on stderr (waits for it).
-page_url() {
-  for _ in $(seq 200); do
-    u=$(sed -n 's/^vsncal capture: live page at //p' "$1")
-    [ -n "$u" ] && { echo "$u"; return 0; }
-    sleep 0.05
-  done
-  return 1
-}
 
 # ---- capture A: non-loopback, --auto-stop, the browser ------------------------
 ip netns exec "$ns" "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yaml" \

@@ -11,29 +11,16 @@
 # exposure request on the file source is shown refused with the edge's reason.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
-DRIVER=$ROOT/tests/host/console_browser.py
-. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" cfg
-CHROMIUM=$(command -v chromium || command -v chromium-browser || true)
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/console_lib.sh" cfg
 
 # Cameras (cam0 made 64x48, the frames' size) and frames: background 10, a
 # 3x3 marker of 100 DN and one of 200 DN.
 "$BIN/vsnsim" --preset "paper8:frames=5" --out "$tmp/sim" --quiet >/dev/null 2>"$tmp/sim.err" ||
   { notok "vsnsim: $(cat "$tmp/sim.err")"; exit 1; }
 sed -i 's/^image_width: .*/image_width: 64/; s/^image_height: .*/image_height: 48/' "$tmp/sim/cameras/cam0.yaml"
-mkdir -p "$tmp/frames"
-LC_ALL=C awk 'BEGIN {
-  printf "P5\n64 48\n255\n";
-  for (y = 0; y < 48; y++) for (x = 0; x < 64; x++) {
-    v = 10;
-    if (x >= 10 && x < 13 && y >= 20 && y < 23) v = 100;
-    if (x >= 40 && x < 43 && y >= 10 && y < 13) v = 200;
-    printf "%c", v;
-  } }' >"$tmp/frames/f000000.pgm"
-for i in $(seq 1 1500); do ln "$tmp/frames/f000000.pgm" "$tmp/frames/$(printf 'f%06d' "$i").pgm"; done
+live_frames "$tmp/frames"
 
 live_netns_up "page config" || exit 0
-code() { nsx curl -s -o /dev/null -w '%{http_code}' "$@"; }
 # camera 0's edge field $1 on /state ("" before it is heard)
 edge_field() {
   nsx curl -s "$base/state" | python3 -c '
@@ -56,12 +43,7 @@ nsx "$BIN/vsncal" capture --cameras "$tmp/sim/cameras" --wand "$tmp/sim/wand.yam
   --lcm-url "$URL" -o "$tmp/cap" --quiet --http 8082 >"$tmp/cap.out" 2>"$tmp/cap.err" &
 cap_pid=$!
 live_pid "$cap_pid"
-url=
-for _ in $(seq 200); do
-  url=$(sed -n 's/^vsncal capture: live page at //p' "$tmp/cap.err")
-  [ -n "$url" ] && break
-  sleep 0.05
-done
+url=$(page_url "$tmp/cap.err") || url=
 token=${url##*token=}
 base="http://127.0.0.1:8082"
 wait_field threshold 40 && ok "/state shows camera 0's edge with threshold 40" ||

@@ -11,10 +11,7 @@
 # POST /stop is 404 even with the token.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
-DRIVER=$ROOT/tests/host/console_browser.py
-. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/live_lib.sh" ctr
-CHROMIUM=$(command -v chromium || command -v chromium-browser || true)
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/host/console_lib.sh" ctr
 ADDR=10.200.0.1
 SIM=("$BIN/vsnsim" --preset paper8 --noise 0.2 --quiet)
 
@@ -29,25 +26,13 @@ else
 fi
 live_netns_up "live page" || exit $fail
 nsx ip addr add "$ADDR/32" dev lo
-# SIGINT, then at most 20 s for the process to end (SIGKILL after).
-interrupt() {
-  kill -INT "$1" 2>/dev/null
-  for _ in $(seq 200); do kill -0 "$1" 2>/dev/null || break; sleep 0.1; done
-  kill -0 "$1" 2>/dev/null && { echo "# $1 ignored SIGINT: killed"; kill -KILL "$1"; }
-}
-code() { nsx curl -s -o /dev/null -w '%{http_code}' "$@"; }
 
 ip netns exec "$ns" "$BIN/vsncal" track --calib "$tmp/ds/calibration.yaml" --lcm-url "$URL" --no-publish \
   --bodies "$tmp/drone0.yaml" --window-ms 1000 --http "$ADDR:8090" --no-monitor \
   >"$tmp/trk.out" 2>"$tmp/trk.err" &
 trk_pid=$!
 live_pid "$trk_pid"
-url=
-for _ in $(seq 200); do
-  url=$(sed -n 's/^vsncal track: live page at //p' "$tmp/trk.err")
-  [ -n "$url" ] && break
-  sleep 0.05
-done
+url=$(page_url "$tmp/trk.err") || url=
 case "$url" in
   "http://$ADDR:8090/?token="????????????????????????????????*) ok "track prints the page's URL with a token" ;;
   *) notok "track prints the page's URL: '$url' $(cat "$tmp/trk.err")" ;;
