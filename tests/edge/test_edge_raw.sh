@@ -5,20 +5,7 @@
 # folder.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
-T=$(mktemp -d /tmp/vsn_edge_raw.XXXXXX)
-trap 'rm -rf "$T"' EXIT
-fail=0
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-check() { # check NAME CMD...: ok when CMD succeeds
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else notok "$name"; fi
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" edge_raw
 # 3 frames of 16x12 (192 bytes each), then 100 bytes of a fourth.
 head -c $((3 * 192 + 100)) /dev/zero >"$T/cut.y8"
 head -c $((3 * 192)) /dev/zero >"$T/whole.y8"

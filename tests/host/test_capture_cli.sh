@@ -8,20 +8,7 @@
 # that received nothing leaves no empty log or folder.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
-T=$(mktemp -d /tmp/vsn_capture_cli.XXXXXX)
-trap 'rm -rf "$T"' EXIT
-fail=0
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-check() { # check NAME CMD...: ok when CMD succeeds
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else notok "$name"; fi
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" capture_cli
 CAP=("$BIN/vsncal" capture --log "$T/sim.lcm" --wand "$T/sim/wand.yaml" --min-frames 10
   --min-coverage 0.02)
 

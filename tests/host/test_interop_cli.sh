@@ -13,23 +13,10 @@
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
 ROOT=${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
-T=$(mktemp -d /tmp/vsn_interop.XXXXXX)
-trap 'rm -rf "$T"' EXIT
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" interop
 PY=/usr/bin/python3
 VPY=$ROOT/build/venv/bin/python
 H=$ROOT/tests/host
-fail=0
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-check() { # check NAME CMD...: ok when CMD succeeds
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else notok "$name"; fi
-}
 
 # ---- 1. sparse -> DLTdv files -> import ----
 "$BIN/vsnsim" --preset sparse --seed 1 --out "$T/sp" --quiet

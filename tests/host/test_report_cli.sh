@@ -6,20 +6,7 @@
 # blobs); developer panels only with --developer.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
-T=$(mktemp -d /tmp/vsn_report_cli.XXXXXX)
-trap 'rm -rf "$T"' EXIT
-fail=0
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-check() { # check NAME CMD...: ok when CMD succeeds
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else notok "$name"; fi
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" report_cli
 
 "$BIN/vsnsim" --preset "ring:cameras=5,frames=300,seed=7,spurious=0.3" --out "$T/r5" \
   --log "$T/r5.lcm" --quiet &&

@@ -9,20 +9,7 @@
 # refused by the validating reader. Progress lines on stderr, none with --quiet.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
-T=$(mktemp -d /tmp/vsn_report_verdict.XXXXXX)
-trap 'rm -rf "$T"' EXIT
-fail=0
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-check() { # check NAME CMD...: ok when CMD succeeds
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else notok "$name"; fi
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" report_verdict
 # The per-camera `verdict:` values of a calibration.yaml, in camera order.
 verdicts() { awk '/^cam[0-9]+:/ {c = $1} c && $1 == "verdict:" {printf "%s ", $2}' "$1"; }
 

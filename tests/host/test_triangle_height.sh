@@ -5,20 +5,7 @@
 # calibration without it; bad values are refused naming the file.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
-T=$(mktemp -d /tmp/vsn_triangle_height.XXXXXX)
-trap 'rm -rf "$T"' EXIT
-fail=0
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-check() { # check NAME CMD...: ok when CMD succeeds
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else notok "$name"; fi
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" triangle_height
 # est x, y, z per camera from `vsncal evaluate`
 centres() { "$BIN/vsncal" evaluate "$1" "$T/ds/truth" | awk '/^cam[0-9]/ { print $1, $5, $6, $7 }'; }
 

@@ -6,20 +6,7 @@
 # it replaces the dataset's files (a stale camera file goes) and keeps others.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
-T=$(mktemp -d /tmp/vsn_interrupt.XXXXXX)
-trap 'rm -rf "$T"' EXIT
-fail=0
-ok() { echo "ok - $1"; }
-notok() {
-  echo "not ok - $1"
-  fail=1
-}
-check() { # check NAME CMD...: ok when CMD succeeds
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else notok "$name"; fi
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" interrupt
 # interrupt SECONDS CMD...: runs CMD, sends SIGINT after SECONDS; its status.
 # (A background job starts with SIGINT ignored until the program installs its
 # handler: SECONDS must cover the start-up, loading the shared libraries.)
