@@ -11,6 +11,7 @@
 #include "host/lib/dataset.h"
 #include "host/lib/io_util.h"
 #include "host/lib/path_util.h"
+#include "host/lib/statistics.h"
 
 namespace vsn {
 
@@ -30,12 +31,6 @@ std::string Printf(const char* fmt, ...) {
 
 std::string Cam(int c) {
   return "cam" + std::to_string(c);
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 // Names a vsncal command writes into a dataset folder (inputs, capture's

@@ -16,6 +16,7 @@
 #include "host/lib/cost_functions.h"
 #include "host/lib/essential.h"
 #include "host/lib/point_selection.h"
+#include "host/lib/statistics.h"
 
 namespace vsn {
 
@@ -139,13 +140,6 @@ struct PairWandResidualA : PairWandResidual<Model> {
         new PairWandResidualA(intr, uv, offset));
   }
 };
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const size_t m = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + m, v.end());
-  return v[m];
-}
 
 // One frame of the pair: marker pixels and bearings in both cameras.
 struct PairFrame {

@@ -4,19 +4,11 @@
 #include <cmath>
 #include <utility>
 
+#include "host/lib/statistics.h"
+
 namespace vsn {
 
 namespace {
-
-double Median(std::vector<double> v) {
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  double m = v[mid];
-  if (v.size() % 2 == 0) {
-    m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
-  }
-  return m;
-}
 
 constexpr size_t kRecentMax = 512;           // (k, recv) pairs kept for anchoring
 constexpr size_t kDeliveredRing = 4096;      // per camera: triggers delivered recently (power of 2)
@@ -70,13 +62,13 @@ void FrameSync::EstimatePeriod(const std::vector<Msg>& msgs) {
     if (ds >= 1 && ds <= 10 && dt > 0) ratios.push_back(static_cast<double>(dt) / ds);
   }
   if (ratios.size() < 2) return;
-  double T = Median(ratios);
+  double T = MedianAveraged(ratios);
   if (T < 100.0 || T > 10.0e6) return;  // 0.1 Hz .. 10 kHz
   // Refine: least squares of t against seq over the messages near the line.
   std::vector<double> a;
   for (const Msg* m : s)
     a.push_back(static_cast<double>(m->t_rt - s[0]->t_rt) - (m->seq - s[0]->seq) * T);
-  const double a_med = Median(a);
+  const double a_med = MedianAveraged(a);
   ClockFit fit;
   for (size_t i = 0; i < s.size(); ++i)
     if (std::fabs(a[i] - a_med) < opt_.tolerance * T) fit.Add(s[i]->seq, s[i]->t_rt);
@@ -109,7 +101,7 @@ bool FrameSync::Anchor(int c, bool force) {
     const size_t n = std::min<size_t>(recent_.size(), 96);
     for (size_t i = recent_.size() - n; i < recent_.size(); ++i)
       hs.push_back(static_cast<double>(recent_[i].second) - recent_[i].first * T_);
-    h_ = Median(hs);
+    h_ = MedianAveraged(hs);
     have_h = true;
   } else if (has_h_) {
     have_h = true;  // extrapolate over the silence
@@ -121,7 +113,7 @@ bool FrameSync::Anchor(int c, bool force) {
     std::vector<double> hs;
     for (const auto& m : buf)
       hs.push_back(static_cast<double>(AnchorTime(m)) - (m.seq - seq_min) * T_);
-    h_ = Median(hs);
+    h_ = MedianAveraged(hs);
     has_h_ = true;
     stats_.reference_camera = c;
   }
@@ -132,7 +124,7 @@ bool FrameSync::Anchor(int c, bool force) {
   std::vector<double> x;
   for (const auto& m : buf)
     x.push_back(static_cast<double>(m.seq - seq_base) - (AnchorTime(m) - h_) / T_);
-  const double x_med = Median(x);
+  const double x_med = MedianAveraged(x);
   const int64_t x_int = static_cast<int64_t>(std::llround(x_med));
   int64_t seq0 = 0;
   if (!std::isfinite(x_med) || std::fabs(x_med) > 4.0e18 ||
@@ -149,7 +141,7 @@ bool FrameSync::Anchor(int c, bool force) {
   };
   std::vector<double> a;
   for (const auto& m : buf) a.push_back(clock_residual(m));
-  const double a_med = Median(a);
+  const double a_med = MedianAveraged(a);
   std::vector<Msg> msgs = std::move(buf);
   buf.clear();
   bool have_last = false;
