@@ -46,6 +46,16 @@ class StageTimer {
     }
     std::fprintf(stderr, "calibrate: %s done (%.1f s, %.1f s in all)\n", stage, s, total);
   }
+  bool progress() const { return progress_; }
+  // Seconds since the current stage started, and since the run started.
+  double StageSeconds() const {
+    return std::chrono::duration<double>(Clock::now() - last_).count();
+  }
+  double RunSeconds() const {
+    double total = StageSeconds();
+    for (const auto& st : result_->stage_seconds) total += st.second;
+    return total;
+  }
 
  private:
   CalibrationResult* result_;
@@ -1366,6 +1376,19 @@ bool Calibrate(const Dataset& ds, const CalibrateOptions& opt, CalibrationResult
     pw.min_common_frames = opt.pair_min_common_frames;
     pw.seed = opt.seed;
     pw.num_threads = opt.num_threads;
+    // A long pairwise stage says how far it is every 2 s once the run is over
+    // 2 s, with the time left at its pace so far.
+    Clock::time_point last_line{};
+    if (timer.progress())
+      pw.on_pair_done = [&timer, &last_line](int done, int total) {
+        const auto now = Clock::now();
+        if (done >= total || timer.RunSeconds() < 2.0 || now - last_line < std::chrono::seconds(2))
+          return;
+        last_line = now;
+        const double s = timer.StageSeconds();
+        std::fprintf(stderr, "calibrate: pairwise %d of %d pairs (%.1f s, about %.0f s left)\n",
+                     done, total, s, s / done * (total - done));
+      };
     pairs = CalibrateAllPairs(ds.cameras, views, ds.wand, pw);
   }
   {

@@ -54,10 +54,52 @@ std::string MissingCameraFilesHint(const InputStats& input) {
 }
 }  // namespace
 
-double CameraProgress::Coverage() const {
+double CoverageOf(const std::vector<int>& cells) {
   if (cells.empty()) return 0.0;
   const auto n = std::count_if(cells.begin(), cells.end(), [](int c) { return c > 0; });
   return static_cast<double>(n) / static_cast<double>(cells.size());
+}
+
+double CameraProgress::Coverage() const {
+  return CoverageOf(cells);
+}
+
+std::vector<std::vector<int>> WandCoverageCells(const Dataset& ds, const CaptureOptions& opt) {
+  const int m = static_cast<int>(ds.cameras.size());
+  std::vector<std::vector<int>> cells(m, std::vector<int>(opt.grid_cols * opt.grid_rows, 0));
+  std::vector<Eigen::Vector2d> uv;
+  for (size_t k = 0; k < ds.blobs.size();) {
+    const int64_t frame = ds.blobs[k].frame;
+    const int cam = ds.blobs[k].camera;
+    uv.clear();
+    for (; k < ds.blobs.size() && ds.blobs[k].frame == frame && ds.blobs[k].camera == cam; ++k)
+      uv.push_back(ds.blobs[k].uv);
+    if (cam < 0 || cam >= m) continue;
+    for (int i : WandMarkersInView(ds.cameras[cam], uv, ds.wand, opt.wand_id))
+      if (i >= 0 && i < static_cast<int>(uv.size()))
+        ++cells[cam][CoverageCell(ds.cameras[cam], uv[i], opt.grid_cols, opt.grid_rows)];
+  }
+  return cells;
+}
+
+std::vector<std::string> EmptyRegions(const std::vector<int>& cells, int grid_cols, int grid_rows) {
+  static const char* kRegion[3][3] = {{"top-left", "top", "top-right"},
+                                      {"left", "centre", "right"},
+                                      {"bottom-left", "bottom", "bottom-right"}};
+  std::vector<std::string> where;
+  if (static_cast<int>(cells.size()) != grid_cols * grid_rows) return where;
+  for (int ry = 0; ry < 3; ++ry)
+    for (int rx = 0; rx < 3; ++rx) {
+      int empty = 0, total = 0;
+      for (int gy = 0; gy < grid_rows; ++gy)
+        for (int gx = 0; gx < grid_cols; ++gx) {
+          if (gy * 3 / grid_rows != ry || gx * 3 / grid_cols != rx) continue;
+          ++total;
+          empty += cells[gy * grid_cols + gx] == 0;
+        }
+      if (total > 0 && 2 * empty > total) where.push_back(kRegion[ry][rx]);
+    }
+  return where;
 }
 
 CapturePipeline::CapturePipeline(const std::vector<Camera>& cameras, const WandSpec& wand,
@@ -236,9 +278,6 @@ Readiness CapturePipeline::Assess() const {
   Readiness r;
   const int m = static_cast<int>(cameras_.size());
   r.camera_ready.assign(m, false);
-  static const char* kRegion[3][3] = {{"top-left", "top", "top-right"},
-                                      {"left", "centre", "right"},
-                                      {"bottom-left", "bottom", "bottom-right"}};
   if (opt_.triangle) {
     // The static triangle: a few frames in each camera that sees it; two
     // cameras are enough to place it.
@@ -266,18 +305,7 @@ Readiness CapturePipeline::Assess() const {
     r.camera_ready[c] = enough && spread;
     if (r.camera_ready[c]) continue;
     // The 3x3 regions of the image with most of their cells still empty.
-    std::vector<std::string> where;
-    for (int ry = 0; ry < 3; ++ry)
-      for (int rx = 0; rx < 3; ++rx) {
-        int empty = 0, total = 0;
-        for (int gy = 0; gy < opt_.grid_rows; ++gy)
-          for (int gx = 0; gx < opt_.grid_cols; ++gx) {
-            if (gy * 3 / opt_.grid_rows != ry || gx * 3 / opt_.grid_cols != rx) continue;
-            ++total;
-            empty += p.cells[gy * opt_.grid_cols + gx] == 0;
-          }
-        if (total > 0 && 2 * empty > total) where.push_back(kRegion[ry][rx]);
-      }
+    const std::vector<std::string> where = EmptyRegions(p.cells, opt_.grid_cols, opt_.grid_rows);
     std::string h = "cam " + std::to_string(c) + ": ";
     if (p.frames == 0) {
       h += "no messages yet";

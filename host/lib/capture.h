@@ -81,6 +81,17 @@ int CoverageCell(const Camera& camera, const Eigen::Vector2d& uv, int grid_cols,
 std::vector<int> WandMarkersInView(const Camera& camera, const std::vector<Eigen::Vector2d>& uv,
                                    const WandSpec& wand, const WandIdOptions& options);
 
+// Per camera of the dataset its coverage grid (grid_rows x grid_cols,
+// row-major): the markers of the whole wand identified in its blobs of each
+// frame per cell, as capture's progress counts them.
+std::vector<std::vector<int>> WandCoverageCells(const Dataset& dataset,
+                                                const CaptureOptions& options);
+// The fraction of a grid's cells with at least one marker.
+double CoverageOf(const std::vector<int>& cells);
+// The 3x3 regions of the image ("top-left", "top", ..., "bottom-right") with
+// most of their grid cells empty: where to wave.
+std::vector<std::string> EmptyRegions(const std::vector<int>& cells, int grid_cols, int grid_rows);
+
 // Whether the capture is enough to calibrate, and what is missing.
 struct Readiness {
   bool ready = false;              // every camera ready and the vision graph connected

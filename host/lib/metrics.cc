@@ -1,6 +1,9 @@
 #include "host/lib/metrics.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include <Eigen/Cholesky>
 
 namespace vsn {
 
@@ -29,6 +32,18 @@ ReprojectionStats ComputeReprojection(const BundleState& state) {
 }
 
 double WandLengthRms(const BundleState& state, double wand_length, int* num_frames) {
+  double sum = 0;
+  int n = 0;
+  for (const WandLengthError& e : WandLengthErrors(state, wand_length, 0)) {
+    sum += e.error * e.error;
+    ++n;
+  }
+  if (num_frames) *num_frames = n;
+  return n ? std::sqrt(sum / n) : 0.0;
+}
+
+std::vector<WandLengthError> WandLengthErrors(const BundleState& state, double wand_length,
+                                              double sigma_px, const std::vector<char>& use) {
   const int nm = static_cast<int>(state.offsets.size());
   // Observations per (frame, marker).
   std::vector<std::vector<int>> by_fm(state.frames.size() * nm);
@@ -36,11 +51,13 @@ double WandLengthRms(const BundleState& state, double wand_length, int* num_fram
     const BundleObservation& o = state.obs[i];
     if (state.Used(o)) by_fm[o.frame_index * nm + o.marker].push_back(static_cast<int>(i));
   }
-  double sum = 0;
-  int n = 0;
+  std::vector<WandLengthError> out;
   for (size_t f = 0; f < state.frames.size(); ++f) {
     if (state.frames[f].is_point) continue;
     Eigen::Vector3d X[2];
+    Eigen::Matrix3d info[2];
+    WandLengthError le;
+    le.frame_index = static_cast<int>(f);
     bool ok = true;
     const int ends[2] = {0, nm - 1};
     for (int e = 0; e < 2 && ok; ++e) {
@@ -50,19 +67,36 @@ double WandLengthRms(const BundleState& state, double wand_length, int* num_fram
       std::vector<Eigen::Vector2d> uv;
       for (int i : list) {
         const BundleObservation& o = state.obs[i];
+        if (!use.empty() && (o.camera >= static_cast<int>(use.size()) || !use[o.camera])) continue;
         cams.push_back(&state.cameras[o.camera]);
         poses.push_back(state.cam_from_ref[o.camera]);
         uv.push_back(o.uv);
+        le.cameras.push_back(o.camera);
       }
-      ok = TriangulatePoint(cams, poses, uv, &X[e]);
+      ok = TriangulatePoint(cams, poses, uv, &X[e], 5, sigma_px > 0 ? &info[e] : nullptr);
     }
     if (!ok) continue;
-    const double err = (X[1] - X[0]).norm() - wand_length;
-    sum += err * err;
-    ++n;
+    const double len = (X[1] - X[0]).norm();
+    le.error = len - wand_length;
+    if (sigma_px > 0 && len > 0) {
+      // var(|X1 - X0|) = u' (C0 + C1) u, C = sigma^2 info^-1, u the direction
+      const Eigen::Vector3d u = (X[1] - X[0]) / len;
+      double var = 0;
+      for (const Eigen::Matrix3d& I : info) {
+        const Eigen::LDLT<Eigen::Matrix3d> ldlt(I);
+        if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+          var = -1;
+          break;
+        }
+        var += u.dot(ldlt.solve(u));
+      }
+      if (var > 0 && std::isfinite(var)) le.predicted_sd = sigma_px * std::sqrt(var);
+    }
+    std::sort(le.cameras.begin(), le.cameras.end());
+    le.cameras.erase(std::unique(le.cameras.begin(), le.cameras.end()), le.cameras.end());
+    out.push_back(std::move(le));
   }
-  if (num_frames) *num_frames = n;
-  return n ? std::sqrt(sum / n) : 0.0;
+  return out;
 }
 
 std::vector<double> TriangleErrors(const std::vector<Camera>& cameras,

@@ -30,6 +30,20 @@ ReprojectionStats ComputeReprojection(const BundleState& state);
 // |X_first - X_last| - wand length over the frames where both are. Metres.
 double WandLengthRms(const BundleState& state, double wand_length, int* num_frames);
 
+// One frame of epsilon_d: its triangulated length's error and predicted
+// standard deviation (pixel noise sigma_px per coordinate propagated through
+// the two ends' triangulations), and the cameras whose observations made it.
+struct WandLengthError {
+  int frame_index = -1;      // into state.frames
+  double error = 0;          // |X_last - X_first| - wand length (m)
+  double predicted_sd = -1;  // m (-1 when sigma_px <= 0 or a triangulation is singular)
+  std::vector<int> cameras;  // sorted, unique
+};
+// Every frame as WandLengthRms triangulates it, from the cameras `use`
+// allows (empty: all).
+std::vector<WandLengthError> WandLengthErrors(const BundleState& state, double wand_length,
+                                              double sigma_px, const std::vector<char>& use = {});
+
 // epsilon_e (eq. 17) per triangle marker: each marker triangulated from its
 // observations in the calibrated cameras (cam_from_world), its distance to
 // the known world coordinates (metres; -1 when fewer than 2 cameras see it).

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <numeric>
 #include <random>
 #include <string>
@@ -444,14 +445,24 @@ std::vector<PairCalibration> CalibrateAllPairs(const std::vector<Camera>& camera
     popt.ba_max_frames = opt.ba_max_frames > 0
                              ? std::min(opt.ba_max_frames, opt.ba_max_frames_large)
                              : opt.ba_max_frames_large;
+  std::mutex progress_mutex;
+  int done = 0, total = 0;  // under progress_mutex
   auto calibrate = [&](size_t i) {
     const int a = pairs[i].first, b = pairs[i].second;
     CalibratePairIndexed(cameras, obs, views[a], views[b], a, b, wand, popt, &out[i]);
+    if (!opt.on_pair_done) return;
+    const std::lock_guard<std::mutex> lock(progress_mutex);
+    opt.on_pair_done(++done, total);
+  };
+  // runs `calibrate` on the pairs of `todo`, counted for the progress
+  auto calibrate_all = [&](const std::vector<size_t>& todo) {
+    total += static_cast<int>(todo.size());
+    parallel(todo, calibrate);
   };
   std::vector<size_t> all(np);
   for (size_t i = 0; i < np; ++i) all[i] = i;
   if (!large) {
-    parallel(all, calibrate);
+    calibrate_all(all);
     return out;
   }
 
@@ -492,7 +503,7 @@ std::vector<PairCalibration> CalibrateAllPairs(const std::vector<Camera>& camera
               std::to_string(p.cam_b);
     }
   }
-  parallel(first, calibrate);
+  calibrate_all(first);
 
   // ---- connectivity: skipped pairs that join components of the ok pairs
   std::sort(skipped.begin(), skipped.end(), more_common);
@@ -517,7 +528,7 @@ std::vector<PairCalibration> CalibrateAllPairs(const std::vector<Camera>& camera
     }
     if (batch.empty()) break;
     for (size_t i : batch) tried[i] = 1;
-    parallel(batch, calibrate);
+    calibrate_all(batch);
   }
   return out;
 }

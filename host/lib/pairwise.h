@@ -43,6 +43,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "host/lib/camera.h"
@@ -79,6 +80,10 @@ struct PairwiseOptions {
   int num_threads = 2;            // CalibrateAllPairs: pairs solved in parallel
   int max_partners_per_camera = 12;  // CalibrateAllPairs: top pairs by common frames per camera
                                      // calibrated (<= 0: every pair); connectivity kept
+  // CalibrateAllPairs: called after each pair with the pairs done and those to
+  // do in all so far (connectivity rounds add some); from the worker threads,
+  // one call at a time. Empty: none.
+  std::function<void(int done, int total)> on_pair_done;
 };
 
 // Prefix of PairCalibration::why for a pair CalibrateAllPairs did not try

@@ -8,10 +8,160 @@
 #include <utility>
 
 #include "host/lib/bundle.h"
+#include "host/lib/capture.h"
+#include "host/lib/metrics.h"
 #include "host/lib/standardized_residuals.h"
 #include "host/lib/statistics.h"
 
 namespace vsn {
+
+namespace {
+
+constexpr double kPositionSigmaRatio = 4.0;  // see JudgePositionSigma
+constexpr int kMinBlindWands = 10;           // see JudgeCoverage
+constexpr double kMinBlindFraction = 0.1;    // ... of the grid
+
+// Sets camera c's verdict to warn with `next` unless it already has one.
+void Warn(CalibrationResult* R, int c, const std::string& next) {
+  if (R->verdict[c] != "pass") return;
+  R->verdict[c] = "warn";
+  R->next_step[c] = next;
+}
+
+// Per camera, the wand frames it sees triangulated freely (from the cameras
+// that did not fail) against the wand's length, relative to each frame's own
+// predicted standard deviation (the pixel noise through the triangulation):
+// k = sqrt(mean (error / sd)^2) is ~1 when the camera's model and pose fit.
+// Warns when k is significant for its count (chi-square, z > 5), and
+// practically large: over 1.5, and 1.25x the median camera's (a bad camera
+// raises its partners' frames too; the worst stands out).
+void JudgeWandLength(const Dataset& ds, CalibrationResult* R) {
+  const int m = R->num_cameras;
+  const double sigma = R->sigma_px > 0 ? R->sigma_px : R->reprojection_rms_coord;
+  if (sigma <= 0 || R->state.frames.empty()) return;
+  std::vector<char> use(m, 0);
+  for (int c = 0; c < m; ++c) use[c] = R->cameras[c].calibrated && R->verdict[c] != "fail";
+  const double L = ds.wand.Length();
+  std::vector<double> chi2(m, 0), sum_e(m, 0), sum_e2(m, 0), sum_sd2(m, 0);
+  std::vector<int> n(m, 0);
+  for (const WandLengthError& e : WandLengthErrors(R->state, L, sigma, use)) {
+    if (e.predicted_sd <= 0) continue;
+    const double z = e.error / e.predicted_sd;
+    for (int c : e.cameras) {
+      chi2[c] += z * z;
+      sum_e[c] += e.error;
+      sum_e2[c] += e.error * e.error;
+      sum_sd2[c] += e.predicted_sd * e.predicted_sd;
+      ++n[c];
+    }
+  }
+  std::vector<double> k(m, 0), ks;
+  for (int c = 0; c < m; ++c)
+    if (use[c] && n[c] >= 20) {
+      k[c] = std::sqrt(chi2[c] / n[c]);
+      ks.push_back(k[c]);
+    }
+  const double med_k = Median(ks);
+  char buf[320];
+  for (int c = 0; c < m; ++c) {
+    if (!use[c] || n[c] < 20 || ks.size() < 3) continue;
+    const double zc = (k[c] * k[c] - 1) * std::sqrt(n[c] / 2.0);
+    if (zc > 5 && k[c] > 1.5 && k[c] > 1.25 * med_k) {
+      std::snprintf(buf, sizeof buf,
+                    "wand length off by %.1f mm RMS (mean %+.1f mm) in the %d frames it sees, "
+                    "%.1fx its predicted %.1f mm: re-check its intrinsics (cameras/cam%d.yaml)",
+                    1e3 * std::sqrt(sum_e2[c] / n[c]), 1e3 * sum_e[c] / n[c], n[c], k[c],
+                    1e3 * std::sqrt(sum_sd2[c] / n[c]), c);
+      Warn(R, c, buf);
+    }
+  }
+}
+
+// Per camera, the standard deviation of its centre (|position_std|, from the
+// covariance) against the median camera's: cameras far from the wand or
+// seeing few frames are placed less well. Warns above kPositionSigmaRatio
+// times the median (the reference camera of a reference-camera world frame,
+// at 0, is left out).
+void JudgePositionSigma(CalibrationResult* R) {
+  const int m = R->num_cameras;
+  std::vector<double> s(m, 0), all;
+  for (int c = 0; c < m; ++c) {
+    if (!R->cameras[c].calibrated) continue;
+    s[c] = R->cameras[c].position_std.norm();
+    if (s[c] > 0) all.push_back(s[c]);
+  }
+  const double med = Median(all);
+  if (all.size() < 3 || med <= 0) return;
+  char buf[320];
+  for (int c = 0; c < m; ++c) {
+    if (s[c] <= kPositionSigmaRatio * med) continue;
+    std::snprintf(buf, sizeof buf,
+                  "position sigma %.1f mm, %.1fx the median camera's %.1f mm: few or far wand "
+                  "frames: wave nearer to cam%d",
+                  1e3 * s[c], s[c] / med, 1e3 * med, c);
+    Warn(R, c, buf);
+  }
+}
+
+// Per camera, the fraction of its image (capture's grid) the identified
+// wand's markers cover, as capture and the report count it. The coverage a
+// scene allows depends on its walls and floor (paper8's cam2 reaches 12 % in
+// 1500 frames, 38 % in 6000), so a low coverage alone is no fault: it warns
+// when under capture's min_coverage (30 %) while the wand frames the network
+// triangulated passed, whole and in front of it, through cells of its image
+// where it saw no wand at all: kMinBlindWands such wands or more in a cell
+// (with its detection rate over its other cells, ~0.95, seeing none of 10 has
+// a probability below 1e-12), on kMinBlindFraction of the grid or more.
+void JudgeCoverage(const Dataset& ds, CalibrationResult* R) {
+  const CaptureOptions capture;
+  const int gc = capture.grid_cols, gr = capture.grid_rows;
+  const std::vector<std::vector<int>> seen = WandCoverageCells(ds, capture);
+  const BundleState& st = R->state;
+  const int m = std::min<int>(
+      {R->num_cameras, static_cast<int>(seen.size()), static_cast<int>(st.cameras.size())});
+  const int nm = static_cast<int>(st.offsets.size());
+  for (int c = 0; c < m; ++c) {
+    if (!R->cameras[c].calibrated) continue;
+    const double cov = CoverageOf(seen[c]);
+    if (cov >= capture.min_coverage) continue;
+    // whole wands the network placed in front of camera c, per cell
+    const Camera& cam = st.cameras[c];
+    std::vector<int> passed(gc * gr, 0);
+    for (size_t f = 0; f < st.frames.size(); ++f) {
+      if (!st.frames[f].active || st.frames[f].is_point) continue;
+      std::vector<int> cells;
+      for (int k = 0; k < nm; ++k) {
+        const Eigen::Vector3d x = st.cam_from_ref[c] * st.Marker(static_cast<int>(f), k);
+        Eigen::Vector2d uv;
+        if (x.z() <= 0 || !cam.ImgFromCam(x, &uv) || uv.x() < 0 || uv.y() < 0 ||
+            uv.x() > cam.width - 1 || uv.y() > cam.height - 1)
+          break;
+        cells.push_back(CoverageCell(cam, uv, gc, gr));
+      }
+      if (static_cast<int>(cells.size()) == nm)
+        for (int cell : cells) ++passed[cell];
+    }
+    // cells to blame: blind ones; the others count as covered
+    std::vector<int> blame(gc * gr, 1);
+    int blind = 0;
+    for (int i = 0; i < gc * gr; ++i)
+      if (seen[c][i] == 0 && passed[i] >= kMinBlindWands) {
+        blame[i] = 0;
+        ++blind;
+      }
+    if (blind < kMinBlindFraction * gc * gr) continue;
+    std::string next = "wand seen in " + std::to_string(static_cast<int>(std::lround(100 * cov))) +
+                       " % of its image, none in " + std::to_string(blind) + " of its " +
+                       std::to_string(gc * gr) + " cells the others saw it pass through";
+    const std::vector<std::string> where = EmptyRegions(blame, gc, gr);
+    next += where.empty() ? ": check what hides its view" : ": wave in its ";
+    for (size_t i = 0; i < where.size(); ++i) next += (i ? ", " : "") + where[i];
+    if (!where.empty()) next += " (and check nothing hides it there)";
+    Warn(R, c, next);
+  }
+}
+
+}  // namespace
 
 // What the user typed against what the data say:
 //   - a 3-marker wand's AB:BC ratio: B triangulated freely between A and C
@@ -116,6 +266,9 @@ void JudgeCalibration(const Dataset& ds, const std::vector<PairCalibration>& pai
       R->next_step[c] = buf;
     }
   }
+  JudgeWandLength(ds, R);
+  JudgePositionSigma(R);
+  JudgeCoverage(ds, R);
   // The wand's AB:BC ratio, from freely triangulated frames.
   if (ds.wand.markers == 3 && !R->state.frames.empty()) {
     const BundleState& s = R->state;
