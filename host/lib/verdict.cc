@@ -109,9 +109,13 @@ void JudgePositionSigma(CalibrationResult* R) {
 // 1500 frames, 38 % in 6000), so a low coverage alone is no fault: it warns
 // when under capture's min_coverage (30 %) while the wand frames the network
 // triangulated passed, whole and in front of it, through cells of its image
-// where it saw no wand at all: kMinBlindWands such wands or more in a cell
-// (with its detection rate over its other cells, ~0.95, seeing none of 10 has
-// a probability below 1e-12), on kMinBlindFraction of the grid or more.
+// where it saw no wand at all ("blind" cells: kMinBlindWands such wands or
+// more in a cell; with its detection rate over its other cells, ~0.95, seeing
+// none of 10 has a probability below 1e-12), on kMinBlindFraction of the grid
+// or more and on half of the cells the wand reached (seen or blind) or more.
+// Walls hide parts of some views by design: paper8's clean 1500-frame scenes
+// have up to 6 blind cells, 38 % of those reached; one quadrant kept of a
+// ring camera's blobs leaves 8 of 14 (57 %).
 void JudgeCoverage(const Dataset& ds, CalibrationResult* R) {
   const CaptureOptions capture;
   const int gc = capture.grid_cols, gr = capture.grid_rows;
@@ -143,16 +147,19 @@ void JudgeCoverage(const Dataset& ds, CalibrationResult* R) {
     }
     // cells to blame: blind ones; the others count as covered
     std::vector<int> blame(gc * gr, 1);
-    int blind = 0;
-    for (int i = 0; i < gc * gr; ++i)
+    int blind = 0, reached = 0;
+    for (int i = 0; i < gc * gr; ++i) {
+      reached += seen[c][i] > 0 || passed[i] >= kMinBlindWands;
       if (seen[c][i] == 0 && passed[i] >= kMinBlindWands) {
         blame[i] = 0;
         ++blind;
       }
-    if (blind < kMinBlindFraction * gc * gr) continue;
+    }
+    if (blind < kMinBlindFraction * gc * gr || 2 * blind < reached) continue;
     std::string next = "wand seen in " + std::to_string(static_cast<int>(std::lround(100 * cov))) +
-                       " % of its image, none in " + std::to_string(blind) + " of its " +
-                       std::to_string(gc * gr) + " cells the others saw it pass through";
+                       " % of its image, none in " + std::to_string(blind) + " of the " +
+                       std::to_string(reached) +
+                       " cells of it the others saw the wand pass through";
     const std::vector<std::string> where = EmptyRegions(blame, gc, gr);
     next += where.empty() ? ": check what hides its view" : ": wave in its ";
     for (size_t i = 0; i < where.size(); ++i) next += (i ? ", " : "") + where[i];

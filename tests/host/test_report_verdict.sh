@@ -34,6 +34,7 @@ check "vsnsim ring of 6" [ $? -eq 0 ]
 rc=$?
 cat "$T/err"
 check "clean: calibrate exit 0" [ "$rc" -eq 0 ]
+check "clean: no warning printed" [ ! -s "$T/err" ]
 check "clean: verdict good" grep -q "^verdict: good$" "$T/clean.yaml"
 check "clean: every camera pass" [ "$(verdicts "$T/clean.yaml")" = "pass pass pass pass pass pass " ]
 check "clean: empty next steps" [ "$(grep -c '^   next_step: ""$' "$T/clean.yaml")" -eq 6 ]
