@@ -175,7 +175,9 @@ void JudgeCoverage(const Dataset& ds, CalibrationResult* R) {
 //     (the overall length sets the scale and cannot be checked);
 //   - a camera whose pairwise fits are all far above the others' (a
 //     mistyped focal length or the wrong camera file);
-//   - per camera, its RMS against the median (flags relative to the noise).
+//   - per camera, its RMS against the median (flags relative to the noise),
+//     then its wand-length error, its position sigma and its coverage
+//     (JudgeWandLength, JudgePositionSigma, JudgeCoverage).
 void JudgeCalibration(const Dataset& ds, const std::vector<PairCalibration>& pairs,
                       CalibrationResult* R) {
   const int m = R->num_cameras;
