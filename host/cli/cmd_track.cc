@@ -46,7 +46,8 @@ void PrintHelp(FILE* out) {
       "                    [--publish-url URL | --no-publish] [--csv FILE] [--duration S]\n"
       "                    [--fps F] [--window-ms MS] [--confirm N] [--gate-px PX] [--quiet]\n"
       "                    [--bodies a.yaml,b.yaml [--bodies-csv FILE]] [--http [ADDR:]PORT]\n"
-      "                    [--calib-dir DIR] [--status-csv FILE] [--no-monitor]\n\n"
+      "                    [--calib-dir DIR] [--status-csv FILE] [--no-monitor]\n"
+      "                    [--refine-continuously]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) from the edges, validates every message,\n"
       "groups the cameras' frames by hardware trigger, matches blobs across cameras by\n"
       "their epipolar geometry, triangulates every marker seen by >= 2 cameras and keeps\n"
@@ -80,6 +81,10 @@ void PrintHelp(FILE* out) {
       "                     correction_mm (also published as vsn.calib_status_t on\n"
       "                     VSN_CALIB_STATUS about once a second)\n"
       "  --no-monitor       no calibration monitoring (bump detection and camera recovery)\n"
+      "  --refine-continuously  also refine every camera's pose slowly (thermal drift): a\n"
+      "                     bundle adjustment of the last 4 s of markers every 2 s, in a\n"
+      "                     worker thread, the world frame and scale held by the camera\n"
+      "                     centres; a camera changed beyond its noise is a new file\n"
       "  --quiet            no summary line\n");
 }
 
@@ -90,7 +95,7 @@ struct LcmDeleter {
 int RunTrackCommand(int argc, char** argv) {
   std::string calib_path, publish_url, csv_path, bodies_list, bodies_csv_path, http;
   std::string calib_dir, status_csv_path;
-  bool monitor_on = true;
+  bool monitor_on = true, refine = false;
   double gate_px = 3;
   int confirm = 3;
   bool quiet = false, have_publish = false, no_publish = false;
@@ -122,6 +127,8 @@ int RunTrackCommand(int argc, char** argv) {
       if (!args.Value(&status_csv_path, "a file")) return kExitUsage;
     } else if (args.Is("--no-monitor")) {
       monitor_on = false;
+    } else if (args.Is("--refine-continuously")) {
+      refine = true;
     } else if (args.Is("--confirm")) {
       if (!args.Int(&confirm, 1, 1000, "an integer 1..1000")) return kExitUsage;
     } else if (args.Is("--gate-px")) {
@@ -141,8 +148,9 @@ int RunTrackCommand(int argc, char** argv) {
   if (source.Check(args) != kExitOk) return kExitUsage;
   if (have_publish && no_publish) return usage("give --publish-url or --no-publish, not both");
   if (!bodies_csv_path.empty() && bodies_list.empty()) return usage("--bodies-csv needs --bodies");
-  if (!monitor_on && (!calib_dir.empty() || !status_csv_path.empty()))
-    return usage("--calib-dir and --status-csv need the monitor (not --no-monitor)");
+  if (!monitor_on && (!calib_dir.empty() || !status_csv_path.empty() || refine))
+    return usage(
+        "--calib-dir, --status-csv and --refine-continuously need the monitor (not --no-monitor)");
   std::vector<std::string> body_paths;
   if (!bodies_list.empty()) {
     size_t a = 0;
@@ -284,6 +292,7 @@ int RunTrackCommand(int argc, char** argv) {
   if (monitor_on) {
     CalibMonitorOptions mo;
     if (source.fps > 0) mo.fps = source.fps;
+    mo.refine_continuously = refine;
     monitor = stream.EnableMonitor(calib, mo);
     monitor->on_status = [&](const std::vector<CameraCalibStatus>& st, int64_t trigger,
                              int64_t t_us, bool tick) {
@@ -393,6 +402,9 @@ int RunTrackCommand(int argc, char** argv) {
         monitor->threshold_scale(), monitor->history().size(), written.size(),
         written.empty() ? "" : ":");
     for (const std::string& w : written) std::printf("  %s\n", w.c_str());
+    if (monitor->refiner())
+      std::printf("refinement: %d windows solved, %d camera corrections\n",
+                  monitor->refiner()->jobs(), monitor->refinements());
     std::fputs(CalibHistoryText(*monitor, t0_us < 0 ? 0 : t0_us).c_str(), stdout);
   }
   if (calib_errors) ok = false;

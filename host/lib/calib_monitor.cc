@@ -59,6 +59,18 @@ CalibMonitor::CalibMonitor(Tracker* tracker, const CalibrationResult& calib,
       3600.0 * std::max(opt_.fps, 1.0) / std::max(opt_.false_alarms_per_hour, 1e-12);
   h_offset_ = std::log(2 * arl0);
   h_scale_ = std::log(2.0 * kMaxSamples * arl0);
+  pose_version_.assign(M, 0);
+  if (opt_.refine_continuously) {
+    std::vector<Camera> cams;
+    std::vector<Eigen::Vector3d> centres;
+    std::vector<char> in_gauge;
+    for (int c = 0; c < M; ++c) {
+      cams.push_back(tracker_->camera(c));
+      centres.push_back(tracker_->pose(c).Center());
+      in_gauge.push_back(tracker_->usable(c) ? 1 : 0);
+    }
+    refiner_ = std::make_unique<CalibRefiner>(cams, centres, in_gauge, opt_.refine);
+  }
 }
 
 bool CalibMonitor::Whiten(int c, const Eigen::Vector3d& X, const Eigen::Matrix3d& cov,
@@ -282,6 +294,7 @@ bool CalibMonitor::Recover(int c, bool refit) {
   st.recovered_uv = uvi;
   if (!refit) st.recoveries++;
   tracker_->SetCameraPose(c, pose);
+  pose_version_[c]++;
   k.shift.setZero();
   return true;
 }
@@ -295,6 +308,56 @@ void CalibMonitor::CommitPose(int c, int64_t trigger, int64_t t_us) {
       Rt * cams_status_[c].recovered_cov.bottomRightCorner<3, 3>() * Rt.transpose();
   cc.position_std = cov_c.diagonal().cwiseMax(0).cwiseSqrt();
   changed_.push_back(c);
+  generation_++;
+  // The recovered camera's centre holds the refinement's gauge from now on.
+  if (refiner_) refiner_->SetGaugeCentre(c, cc.cam_from_world.Center());
+  if (on_change) on_change(calib_, changed_, trigger, t_us);
+  changed_.clear();
+}
+
+void CalibMonitor::ApplyRefinement(const RefineResult& r, int64_t trigger, int64_t t_us) {
+  if (on_refine) on_refine(r);
+  if (!r.ok) return;
+  const int M = tracker_->num_cameras();
+  for (int c = 0; c < M && c < static_cast<int>(r.active.size()); ++c) {
+    CameraCalibStatus& st = cams_status_[c];
+    // Only a camera the monitor left alone since the job was taken.
+    if (!r.active[c] || st.state != CalibState::kOk || cams_[c].settle_until > 0 ||
+        r.versions[c] != pose_version_[c])
+      continue;
+    const Rigid3d old = tracker_->pose(c);
+    const Eigen::Matrix<double, 6, 1> d = RefineTangent(old, r.poses[c]);
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(r.cov[c]);
+    if (ldlt.info() != Eigen::Success) continue;
+    const double m2 = d.dot(ldlt.solve(d));
+    if (!(m2 > opt_.refine.significance_chi2)) continue;  // within its noise: kept
+    tracker_->SetCameraPose(c, r.poses[c]);
+    pose_version_[c]++;
+    CameraCalibration& cc = calib_.cameras[c];
+    cc.cam_from_world = r.poses[c];
+    // Centre C = -R^T t: dC = -R^T [t]x w - R^T dt.
+    const Eigen::Matrix3d Rt = r.poses[c].R().transpose();
+    const Eigen::Vector3d t = r.poses[c].translation;
+    Eigen::Matrix3d tx;
+    tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+    Eigen::Matrix<double, 3, 6> J;
+    J << -Rt * tx, -Rt;
+    cc.position_std = (J * r.cov[c] * J.transpose()).diagonal().cwiseMax(0).cwiseSqrt();
+    st.correction_deg = d.head<3>().norm() * 180 / M_PI;
+    st.correction_mm = (r.poses[c].Center() - old.Center()).norm() * 1000;
+    st.cusum_offset = st.cusum_scale = 0;  // its residuals so far were against the old pose
+    CalibEvent e;
+    e.trigger = trigger;
+    e.t_us = t_us;
+    e.camera = c;
+    e.correction_deg = st.correction_deg;
+    e.correction_mm = st.correction_mm;
+    e.refined = true;
+    history_.push_back(e);
+    refinements_++;
+    changed_.push_back(c);
+  }
+  if (changed_.empty()) return;
   generation_++;
   if (on_change) on_change(calib_, changed_, trigger, t_us);
   changed_.clear();
@@ -468,6 +531,22 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
       Learn(learn_q_);
       learn_q_.clear();
       learn_q_.shrink_to_fit();
+    }
+  }
+  if (refiner_ && sigma_ > 0) {
+    // The sliding window of the ok cameras' markers; a job's result when due.
+    std::vector<char> use(M, 0);
+    for (int c = 0; c < M; ++c)
+      use[c] = cams_status_[c].state == CalibState::kOk && cams_[c].settle_until == 0 &&
+               tracker_->enabled(c);
+    refiner_->Add(frame, use, t_us);
+    std::vector<Rigid3d> poses(M);
+    for (int c = 0; c < M; ++c) poses[c] = tracker_->pose(c);
+    RefineResult rr;
+    if (refiner_->Step(trigger, t_us, poses, pose_version_, sigma_, &rr)) {
+      const size_t before = history_.size();
+      ApplyRefinement(rr, trigger, t_us);
+      changed = changed || history_.size() != before;
     }
   }
   bool tick = false;

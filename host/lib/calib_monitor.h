@@ -65,11 +65,13 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "host/lib/calib_refine.h"
 #include "host/lib/calibrate.h"
 #include "host/lib/geometry.h"
 #include "host/lib/track.h"
@@ -93,6 +95,13 @@ struct CalibMonitorOptions {
   double learn_s = 2.0;                 // sigma learnt over this when unknown
   double search_gate_px = 30;           // a camera's blob is searched this far from a projection
   int min_resection_points = 40;        // pairs needed to re-estimate a camera
+  // --refine-continuously: the sliding-window bundle adjustment of every
+  // camera (host/lib/calib_refine.h) over the ok cameras' markers; a camera
+  // in ok (not settling after a recovery, its pose not changed meanwhile)
+  // whose window estimate differs beyond its noise takes it (a new
+  // generation; its CUSUMs restart).
+  bool refine_continuously = false;
+  CalibRefineOptions refine;
 };
 
 struct CameraCalibStatus {
@@ -119,7 +128,8 @@ struct CalibEvent {
   int64_t trigger = 0, t_us = 0;
   int camera = 0;
   CalibState from = CalibState::kOk, to = CalibState::kOk;
-  double correction_deg = 0, correction_mm = 0;  // with -> recovering
+  double correction_deg = 0, correction_mm = 0;  // with -> recovering, and refined
+  bool refined = false;  // a continuous refinement's correction (from = to = ok), not a state change
 };
 
 class CalibMonitor {
@@ -154,6 +164,10 @@ class CalibMonitor {
   double threshold_scale() const { return h_scale_; }
   int generation() const { return generation_; }
   const CalibMonitorOptions& options() const { return opt_; }
+  const CalibRefiner* refiner() const { return refiner_.get(); }
+  int refinements() const { return refinements_; }  // cameras corrected by the refinement
+  // The refinement's results as they were applied (for tests and reports).
+  std::function<void(const RefineResult&)> on_refine;
 
   static constexpr int kMaxSamples = 8;  // residuals per camera and frame in the tests
 
@@ -202,6 +216,7 @@ class CalibMonitor {
   void CommitPose(int c, int64_t trigger, int64_t t_us);
   void AddPairs(Cam* k, const std::vector<Pair>& pairs);
   void Learn(const std::vector<double>& q);
+  void ApplyRefinement(const RefineResult& r, int64_t trigger, int64_t t_us);
 
   Tracker* tracker_;
   CalibrationResult calib_;
@@ -215,6 +230,9 @@ class CalibMonitor {
   std::vector<CalibEvent> history_;
   std::vector<int> changed_;  // cameras re-posed since the last on_change
   int generation_ = 0;
+  std::unique_ptr<CalibRefiner> refiner_;  // --refine-continuously
+  std::vector<int> pose_version_;          // per camera: bumped whenever its pose is replaced
+  int refinements_ = 0;
   int64_t last_tick_us_ = -1;
   int64_t frames_ = 0;
 };

@@ -103,6 +103,14 @@ std::string CalibHistoryText(const CalibMonitor& monitor, int64_t t0_us) {
   std::string out;
   char buf[256];
   for (const CalibEvent& e : monitor.history()) {
+    if (e.refined) {
+      std::snprintf(buf, sizeof buf,
+                    "  cam%d refined at trigger %lld (t %+.2f s), correction %.4f deg, %.2f mm\n",
+                    e.camera, static_cast<long long>(e.trigger),
+                    static_cast<double>(e.t_us - t0_us) * 1e-6, e.correction_deg, e.correction_mm);
+      out += buf;
+      continue;
+    }
     int n = std::snprintf(buf, sizeof buf, "  cam%d %s -> %s at trigger %lld (t %+.2f s)", e.camera,
                           CalibStateName(e.from), CalibStateName(e.to),
                           static_cast<long long>(e.trigger),

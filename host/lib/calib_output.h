@@ -34,7 +34,9 @@ bool WriteCalibrationGeneration(const std::string& dir, const CalibrationResult&
                                 std::string* path, std::string* error);
 
 // The state changes as text, one line each ("  cam3 ok -> suspect at trigger
-// 512 (t +5.12 s)", "... -> recovering (correction 0.498 deg, 5.1 mm)").
+// 512 (t +5.12 s)", "... -> recovering (correction 0.498 deg, 5.1 mm)"), and
+// the continuous refinement's corrections ("  cam2 refined at trigger 800
+// (t +8.00 s), correction 0.0123 deg, 0.04 mm").
 std::string CalibHistoryText(const CalibMonitor& monitor, int64_t t0_us);
 
 }  // namespace vsn
