@@ -75,16 +75,18 @@ struct GaugeCost {
   std::vector<Eigen::Vector3d> c0_;
 };
 
-// The prior on a camera's pose, centred at the job's pose (q0, t0):
-// residual = sigma_px / sd * [w; dt] with Exp(w) = R R0^T, dt = t - t0 (px,
-// like the pixel residuals, so that it adds sigma^2 times its negative
-// log-likelihood).
+// The prior on a camera's pose, centred at the job's pose (R0, C0): residual
+// = sigma_px * [w / sd_rot; (C - C0) / sd_pos] with Exp(w) = R R0^T and C =
+// -R^T t the centre (px, like the pixel residuals, so that it adds sigma^2
+// times its negative log-likelihood). On the centre, not on t: a camera that
+// turns about its centre moves t.
 struct PosePrior {
   PosePrior(const Rigid3d& p0, double w_rot, double w_pos) : w_rot_(w_rot), w_pos_(w_pos) {
     const PoseBlock b(p0);
     for (int i = 0; i < 4; ++i) q0_[i] = b.q[i];
-    for (int i = 0; i < 3; ++i) t0_[i] = b.t[i];
     q0_[1] = -q0_[1], q0_[2] = -q0_[2], q0_[3] = -q0_[3];  // the inverse
+    const Eigen::Vector3d c = p0.Center();
+    for (int i = 0; i < 3; ++i) c0_[i] = c[i];
   }
   template <typename T>
   bool operator()(const T* q, const T* t, T* r) const {
@@ -94,13 +96,16 @@ struct PosePrior {
     if (dq[0] < T(0))
       for (T& x : dq) x = -x;
     ceres::QuaternionToAngleAxis(dq, r);
+    const T qc[4] = {q[0], -q[1], -q[2], -q[3]};
+    T c[3];
+    ceres::UnitQuaternionRotatePoint(qc, t, c);
     for (int k = 0; k < 3; ++k) {
       r[k] *= T(w_rot_);
-      r[3 + k] = T(w_pos_) * (t[k] - T(t0_[k]));
+      r[3 + k] = T(w_pos_) * (-c[k] - T(c0_[k]));
     }
     return true;
   }
-  double q0_[4], t0_[3], w_rot_, w_pos_;
+  double q0_[4], c0_[3], w_rot_, w_pos_;
 };
 
 // g (7) at the given poses.
@@ -215,10 +220,17 @@ bool Covariance(const JobProblem& p, double sigma, std::vector<Eigen::Matrix<dou
   for (size_t c = 0; c < st.cameras.size(); ++c) {  // the priors' information
     const int pi = rcs.pose_index[c];
     if (pi < 0) continue;
-    for (int j = 0; j < 3; ++j) {
-      K(pi + j, pi + j) += sigma * sigma / (p.sd_rot * p.sd_rot);
-      K(pi + 3 + j, pi + 3 + j) += sigma * sigma / (p.sd_pos * p.sd_pos);
-    }
+    // Centre C = -R^T t: dC = -R^T [t]x w - R^T dt in the tangent [w, dt].
+    const Rigid3d& pose = st.cam_from_ref[c];
+    const Eigen::Matrix3d Rt = pose.R().transpose();
+    const Eigen::Vector3d t = pose.translation;
+    Eigen::Matrix3d tx;
+    tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+    Eigen::Matrix<double, 3, 6> Jc;
+    Jc << -Rt * tx, -Rt;
+    Eigen::Matrix<double, 6, 6> info = Jc.transpose() * Jc / (p.sd_pos * p.sd_pos);
+    info.topLeftCorner<3, 3>() += Eigen::Matrix3d::Identity() / (p.sd_rot * p.sd_rot);
+    K.block<6, 6>(pi, pi) += sigma * sigma * info;
   }
   // The constraints' rows scaled to the information's size (the top-left
   // block of the inverse does not change; the LU's rank test needs it).

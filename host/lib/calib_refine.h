@@ -68,7 +68,7 @@ struct CalibRefineOptions {
   // fix weakly (a small body in a corner of the volume) where they were,
   // while a camera the markers do fix follows them.
   double prior_deg = 0.02;  // rotation, sd per axis
-  double prior_mm = 0.1;    // translation, sd per axis
+  double prior_mm = 0.1;    // the centre, sd per axis (thermal drift turns a camera)
   int max_iterations = 25;
   bool threaded = true;
 };
