@@ -131,7 +131,9 @@ int main() {
   // figures over all runs and the thread CPU time are printed too.
   // The calibration monitor (host/lib/calib_monitor.h) runs after the frame
   // is published: with it on, the publish latency and the time until the
-  // last message's processing is done (monitor included) are timed too.
+  // last message's processing is done (monitor included) are timed too. The
+  // monitored runs refine continuously too (a window solved every 2 s of the
+  // 30 s in a worker thread, joined on the frame path 2 s later).
   vsn::CalibrationResult calib;
   calib.num_cameras = M;
   calib.usable = true;
@@ -153,7 +155,9 @@ int main() {
     TrackStreamOptions opt;
     opt.sync.frame_period_us = 10000;
     TrackStream stream(cams, poses, std::vector<bool>(M, true), opt);
-    if (mon) stream.EnableMonitor(calib, vsn::CalibMonitorOptions());
+    vsn::CalibMonitorOptions mo;
+    mo.refine_continuously = true;  // monitoring on: with --refine-continuously's worker thread
+    if (mon) stream.EnableMonitor(calib, mo);
     lcm_t* lcm = lcm_create("memq://");
     if (!lcm) {
       std::fprintf(stderr, "track_bench: cannot create memq:// LCM\n");
