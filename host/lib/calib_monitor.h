@@ -129,7 +129,8 @@ struct CalibEvent {
   int camera = 0;
   CalibState from = CalibState::kOk, to = CalibState::kOk;
   double correction_deg = 0, correction_mm = 0;  // with -> recovering, and refined
-  bool refined = false;  // a continuous refinement's correction (from = to = ok), not a state change
+  bool refined =
+      false;  // a continuous refinement's correction (from = to = ok), not a state change
 };
 
 class CalibMonitor {

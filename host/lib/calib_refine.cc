@@ -272,8 +272,8 @@ Eigen::Matrix<double, 6, 1> RefineTangent(const Rigid3d& a, const Rigid3d& b) {
 }
 
 bool RefineJobCovariance(const RefineJob& job, const CalibRefineOptions& options,
-                         std::vector<char>* active,
-                         std::vector<Eigen::Matrix<double, 6, 6>>* cov, std::string* error) {
+                         std::vector<char>* active, std::vector<Eigen::Matrix<double, 6, 6>>* cov,
+                         std::string* error) {
   JobProblem p;
   std::string why;
   if (!BuildJob(job, options, &p, &why)) {
@@ -318,8 +318,8 @@ bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, Ref
   }
   for (size_t c = 0; c < st.cameras.size(); ++c) {
     if (!st.camera_active[c] || !problem.HasParameterBlock(blocks.q[c].data())) continue;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PosePrior, 6, 4, 3>(new PosePrior(
-                                 job.poses[c], sigma / p.sd_rot, sigma / p.sd_pos)),
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PosePrior, 6, 4, 3>(
+                                 new PosePrior(job.poses[c], sigma / p.sd_rot, sigma / p.sd_pos)),
                              nullptr, blocks.q[c].data(), blocks.t[c].data());
   }
   ceres::Solver::Options so;
@@ -371,7 +371,9 @@ CalibRefiner::CalibRefiner(const std::vector<Camera>& cameras,
                            const std::vector<char>& in_gauge, const CalibRefineOptions& options)
     : cameras_(cameras), centres_(centres), in_gauge_(in_gauge), opt_(options) {}
 
-CalibRefiner::~CalibRefiner() { Join(); }
+CalibRefiner::~CalibRefiner() {
+  Join();
+}
 
 void CalibRefiner::Join() {
   if (worker_.joinable()) worker_.join();
@@ -385,8 +387,7 @@ void CalibRefiner::Add(const TrackFrame& frame, const std::vector<char>& camera_
   f.t_us = t_us;
   const size_t nm = frame.markers.size();
   const size_t first = nm ? static_cast<size_t>(frame.trigger) % nm : 0;
-  for (size_t i = 0; i < nm && static_cast<int>(f.points.size()) < opt_.max_points_per_frame;
-       ++i) {
+  for (size_t i = 0; i < nm && static_cast<int>(f.points.size()) < opt_.max_points_per_frame; ++i) {
     const TrackedMarker& m = frame.markers[(first + i) % nm];
     Point p;
     p.X = m.position;

@@ -83,27 +83,27 @@ struct RefineObservation {
 struct RefineJob {
   std::vector<Camera> cameras;
   std::vector<Rigid3d> poses;
-  std::vector<char> active;                  // per camera: may take part
+  std::vector<char> active;                    // per camera: may take part
   std::vector<Eigen::Vector3d> gauge_centres;  // per camera, world (m)
-  std::vector<char> in_gauge;                // per camera: its centre holds the gauge
+  std::vector<char> in_gauge;                  // per camera: its centre holds the gauge
   std::vector<Eigen::Vector3d> points;
   std::vector<RefineObservation> obs;
-  std::vector<int> versions;  // per camera: the monitor's pose version at the snapshot
+  std::vector<int> versions;      // per camera: the monitor's pose version at the snapshot
   int64_t trigger = 0, t_us = 0;  // when taken
   double sigma_px = 0.2;
 };
 
 struct RefineResult {
   bool ok = false;
-  std::string why;                                   // when !ok
-  std::vector<char> active;                          // per camera: solved
-  std::vector<Rigid3d> poses;                        // per camera (the job's when not active)
-  std::vector<Eigen::Matrix<double, 6, 6>> cov;      // per camera, the tangent above (rad, m)
-  std::vector<double> mean_trigger;                  // per camera: its observations' mean trigger
-  std::vector<int> versions;                         // the job's
+  std::string why;                               // when !ok
+  std::vector<char> active;                      // per camera: solved
+  std::vector<Rigid3d> poses;                    // per camera (the job's when not active)
+  std::vector<Eigen::Matrix<double, 6, 6>> cov;  // per camera, the tangent above (rad, m)
+  std::vector<double> mean_trigger;              // per camera: its observations' mean trigger
+  std::vector<int> versions;                     // the job's
   int points = 0, observations = 0, iterations = 0;
   double rms_px = 0, seconds = 0;
-  int64_t trigger = 0, t_us = 0;  // the job's
+  int64_t trigger = 0, t_us = 0;         // the job's
   std::shared_ptr<const RefineJob> job;  // what was solved (CalibRefiner's results)
 };
 
@@ -113,8 +113,8 @@ bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, Ref
 // solve): the bound when they are the truth. cov per camera (zero when not
 // active).
 bool RefineJobCovariance(const RefineJob& job, const CalibRefineOptions& options,
-                         std::vector<char>* active,
-                         std::vector<Eigen::Matrix<double, 6, 6>>* cov, std::string* error);
+                         std::vector<char>* active, std::vector<Eigen::Matrix<double, 6, 6>>* cov,
+                         std::string* error);
 // A pose's change in the tangent above: b = Exp(w) a, dt = t_b - t_a.
 Eigen::Matrix<double, 6, 1> RefineTangent(const Rigid3d& a, const Rigid3d& b);
 

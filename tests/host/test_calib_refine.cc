@@ -132,7 +132,8 @@ void test_drift_followed_within_bound(void** /*state*/) {
   const double ratio = std::sqrt(nees_drift / (6.0 * n_drift));
   const double ratio_all = std::sqrt(nees_all / (6.0 * n_all));
   const double rad = 180 / M_PI;
-  const double world = std::sqrt(world_rot2 / windows), world_bound = std::sqrt(world_bound2 / windows);
+  const double world = std::sqrt(world_rot2 / windows),
+               world_bound = std::sqrt(world_bound2 / windows);
   std::printf(
       "# %d windows, drift %.2f deg/min on cam2 and cam5 (%.4f deg at the end): their rotation "
       "error RMS %.5f deg (bound %.5f deg); error / bound (RMS, 6-D) %.2f for the drifting "
