@@ -47,7 +47,7 @@ void PrintHelp(FILE* out) {
       "                    [--fps F] [--window-ms MS] [--confirm N] [--gate-px PX] [--quiet]\n"
       "                    [--bodies a.yaml,b.yaml [--bodies-csv FILE]] [--http [ADDR:]PORT]\n"
       "                    [--calib-dir DIR] [--status-csv FILE] [--no-monitor]\n"
-      "                    [--unsynchronized]\n\n"
+      "                    [--unsynchronized] [--refine-continuously]\n\n"
       "Receives vsn.blob_list_t (VSN_BLOBS_<id>) from the edges, validates every message,\n"
       "groups the cameras' frames by hardware trigger, matches blobs across cameras by\n"
       "their epipolar geometry, triangulates every marker seen by >= 2 cameras and keeps\n"
@@ -85,6 +85,10 @@ void PrintHelp(FILE* out) {
       "                     by common time (each board clock mapped by the calibration's\n"
       "                     time_offset_s, time_rate_ppm), rays moved to that time by the\n"
       "                     tracks' velocities; output stamped with it (no monitor, no bodies)\n"
+      "  --refine-continuously  also refine every camera's pose slowly (thermal drift): a\n"
+      "                     bundle adjustment of the last 4 s of markers every 2 s, in a\n"
+      "                     worker thread, the world frame and scale held by the camera\n"
+      "                     centres; a camera changed beyond its noise is a new file\n"
       "  --quiet            no summary line\n");
 }
 
@@ -95,7 +99,7 @@ struct LcmDeleter {
 int RunTrackCommand(int argc, char** argv) {
   std::string calib_path, publish_url, csv_path, bodies_list, bodies_csv_path, http;
   std::string calib_dir, status_csv_path;
-  bool monitor_on = true, unsynchronized = false;
+  bool monitor_on = true, unsynchronized = false, refine = false;
   double gate_px = 3;
   int confirm = 3;
   bool quiet = false, have_publish = false, no_publish = false;
@@ -129,6 +133,8 @@ int RunTrackCommand(int argc, char** argv) {
       monitor_on = false;
     } else if (args.Is("--unsynchronized")) {
       unsynchronized = true;
+    } else if (args.Is("--refine-continuously")) {
+      refine = true;
     } else if (args.Is("--confirm")) {
       if (!args.Int(&confirm, 1, 1000, "an integer 1..1000")) return kExitUsage;
     } else if (args.Is("--gate-px")) {
@@ -148,12 +154,14 @@ int RunTrackCommand(int argc, char** argv) {
   if (source.Check(args) != kExitOk) return kExitUsage;
   if (have_publish && no_publish) return usage("give --publish-url or --no-publish, not both");
   if (!bodies_csv_path.empty() && bodies_list.empty()) return usage("--bodies-csv needs --bodies");
-  if (!monitor_on && (!calib_dir.empty() || !status_csv_path.empty()))
-    return usage("--calib-dir and --status-csv need the monitor (not --no-monitor)");
-  if (unsynchronized && (!bodies_list.empty() || !calib_dir.empty() || !status_csv_path.empty()))
+  if (!monitor_on && (!calib_dir.empty() || !status_csv_path.empty() || refine))
     return usage(
-        "--unsynchronized: no --bodies, --calib-dir or --status-csv (they assume "
-        "simultaneous views)");
+        "--calib-dir, --status-csv and --refine-continuously need the monitor (not --no-monitor)");
+  if (unsynchronized &&
+      (!bodies_list.empty() || !calib_dir.empty() || !status_csv_path.empty() || refine))
+    return usage(
+        "--unsynchronized: no --bodies, --calib-dir, --status-csv or --refine-continuously "
+        "(they assume simultaneous views)");
   if (unsynchronized) monitor_on = false;
   std::vector<std::string> body_paths;
   if (!bodies_list.empty()) {
@@ -309,6 +317,7 @@ int RunTrackCommand(int argc, char** argv) {
   if (monitor_on) {
     CalibMonitorOptions mo;
     if (source.fps > 0) mo.fps = source.fps;
+    mo.refine_continuously = refine;
     monitor = stream.EnableMonitor(calib, mo);
     monitor->on_status = [&](const std::vector<CameraCalibStatus>& st, int64_t trigger,
                              int64_t t_us, bool tick) {
@@ -418,6 +427,9 @@ int RunTrackCommand(int argc, char** argv) {
         monitor->threshold_scale(), monitor->history().size(), written.size(),
         written.empty() ? "" : ":");
     for (const std::string& w : written) std::printf("  %s\n", w.c_str());
+    if (monitor->refiner())
+      std::printf("refinement: %d windows solved, %d camera corrections\n",
+                  monitor->refiner()->jobs(), monitor->refinements());
     std::fputs(CalibHistoryText(*monitor, t0_us < 0 ? 0 : t0_us).c_str(), stdout);
   }
   if (calib_errors) ok = false;
