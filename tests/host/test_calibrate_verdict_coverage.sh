@@ -6,18 +6,7 @@
 # naming the image regions to wave in (outside the kept quadrant), exit 0.
 set -u
 BIN=${VSN_BIN:?VSN_BIN not set}
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
-T=$(mktemp -d /tmp/vsn_verdict_coverage.XXXXXX)
-trap 'rm -rf "$T"' EXIT
-fail=0
-check() { # check NAME CMD...: ok when CMD succeeds
-  local name=$1
-  shift
-  if "$@"; then echo "ok - $name"; else
-    echo "not ok - $name"
-    fail=1
-  fi
-}
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" verdict_coverage
 verdicts() { awk '/^cam[0-9]+:/ {c = $1} c && $1 == "verdict:" {printf "%s ", $2}' "$1"; }
 
 "$BIN/vsnsim" --preset "ring:cameras=6,frames=1000,noise=0.1" --seed 3 --out "$T/clean" --quiet

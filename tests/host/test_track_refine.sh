@@ -5,12 +5,9 @@
 # camera that does not drift is flagged, and the flag needs the monitor.
 set -u
 BIN=${VSN_BIN:-build/asan/bin}
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-fails=0
-ok() { echo "ok - $1"; }
-bad() { echo "not ok - $1"; fails=$((fails + 1)); }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" track_refine
+# check NAME "SHELL TEXT": the text evaluated (tap_lib.sh's check takes a command)
+check() { if eval "$2"; then ok "$1"; else notok "$1"; fi; }
 
 "$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames 1000 --noise 0.2 --drift 2:0.05 --drift 5:0.05 \
   --log "$T/drift.lcmlog" --out "$T/ds" --quiet >"$T/sim.txt" 2>&1
@@ -26,4 +23,4 @@ check "no camera that does not drift is flagged" "! grep -q 'cam[013467] ok -> s
 "$BIN/vsncal" track --calib "$T/ds/calibration.yaml" --log "$T/drift.lcmlog" --no-monitor \
   --refine-continuously >"$T/e.txt" 2>&1
 check "--refine-continuously with --no-monitor: exit 2" "[ $? -eq 2 ] && grep -q 'refine-continuously' '$T/e.txt'"
-[ $fails -eq 0 ]
+exit $fail

@@ -12,24 +12,21 @@
 # --bodies with --unsynchronized.
 set -u
 BIN=${VSN_BIN:-build/asan/bin}
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-fails=0
-ok() { echo "ok - $1"; }
-bad() { echo "not ok - $1"; fails=$((fails + 1)); }
-check() { if eval "$2"; then ok "$1"; else bad "$1"; fi; }
+. "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" track_unsync_cli
+# check NAME "SHELL TEXT": the text evaluated (tap_lib.sh's check takes a command)
+check() { if eval "$2"; then ok "$1"; else notok "$1"; fi; }
 
 BASE="ring:cameras=4,radius=4,frames=300,speed=2,noise=0.2"
 FREE="$BASE,unsync=1,rate_ppm=50,clock_offset=2"
 "$BIN/vsnsim" --preset "$FREE" --seed 5 --out "$T/free" --log "$T/free.lcmlog" --quiet \
-  >/dev/null 2>&1 || { bad "vsnsim makes the free-running ring"; exit 1; }
+  >/dev/null 2>&1 || { notok "vsnsim makes the free-running ring"; exit 1; }
 "$BIN/vsnsim" --preset "$BASE" --seed 5 --log "$T/trig.lcmlog" --quiet >/dev/null 2>&1 ||
-  { bad "vsnsim makes the triggered ring"; exit 1; }
+  { notok "vsnsim makes the triggered ring"; exit 1; }
 # The true calibration (the rigid-body mode writes it) and the true motion at 1 kHz.
 "$BIN/vsnsim" --preset "$BASE" --seed 5 --rigid-body 3 --frames 2 --out "$T/cal" --quiet \
-  >/dev/null 2>&1 || { bad "vsnsim writes the true calibration"; exit 1; }
+  >/dev/null 2>&1 || { notok "vsnsim writes the true calibration"; exit 1; }
 "$BIN/vsnsim" --preset "$BASE,frames=3000,fps=1000,clean=1" --seed 5 --out "$T/hk" --quiet \
-  >/dev/null 2>&1 || { bad "vsnsim writes the 1 kHz truth"; exit 1; }
+  >/dev/null 2>&1 || { notok "vsnsim writes the 1 kHz truth"; exit 1; }
 
 # The calibration's clocks from truth/clocks.csv (board_c = (1 + k_c) tau +
 # O_c; camera 0 the reference): rate = (1 + k_0) / (1 + k_c) - 1, offset =
@@ -151,4 +148,4 @@ check "... and no CSV" "[ ! -e '$T/e1.csv' ]"
   --bodies "$T/x.yaml" >"$T/e2.txt" 2>&1
 rc=$?
 check "--unsynchronized --bodies: usage error (exit 2)" "[ $rc -eq 2 ]"
-exit $((fails > 0))
+exit $fail
