@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "host/lib/statistics.h"
+
 namespace vsn {
 
 TimeSync::TimeSync(const TimeSyncOptions& options)
@@ -44,12 +46,7 @@ void TimeSync::Add(const CameraFrame& frame, std::vector<TimedFrame>* out) {
       prev = &f;
     }
     if (static_cast<int>(steps.size()) + 1 < opt_.period_messages) return;
-    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-    P_ = steps[steps.size() / 2];
-    stats_.frame_period_us = P_;
-    std::vector<CameraFrame> held;
-    held.swap(held_);
-    for (const CameraFrame& f : held) Place(f);
+    AdoptPeriod(steps);
     Emit(frame.recv_us, false, out);
     return;
   }
@@ -115,6 +112,14 @@ void TimeSync::Emit(int64_t now_us, bool all, std::vector<TimedFrame>* out) {
   }
 }
 
+void TimeSync::AdoptPeriod(const std::vector<double>& steps) {
+  P_ = Median(steps);
+  stats_.frame_period_us = P_;
+  std::vector<CameraFrame> held;
+  held.swap(held_);
+  for (const CameraFrame& f : held) Place(f);
+}
+
 void TimeSync::Advance(int64_t now_us, std::vector<TimedFrame>* out) {
   if (P_ > 0) Emit(now_us, false, out);
 }
@@ -132,14 +137,7 @@ void TimeSync::Flush(std::vector<TimedFrame>* out) {
                             static_cast<double>(held_[i].sequence - held_[j].sequence));
           break;
         }
-    if (!steps.empty()) {
-      std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-      P_ = steps[steps.size() / 2];
-      stats_.frame_period_us = P_;
-      std::vector<CameraFrame> held;
-      held.swap(held_);
-      for (const CameraFrame& f : held) Place(f);
-    }
+    if (!steps.empty()) AdoptPeriod(steps);
     held_.clear();
   }
   Emit(0, true, out);

@@ -74,6 +74,9 @@ class TimeSync {
     TimedFrame slot;
   };
   void Place(const CameraFrame& frame);
+  // The frame period from board-clock steps per frame (their median), and the
+  // held frames placed with it.
+  void AdoptPeriod(const std::vector<double>& steps);
   void Emit(int64_t now_us, bool all, std::vector<TimedFrame>* out);
   bool Ready(int64_t k, const Pending& p, int64_t now_us) const;
 

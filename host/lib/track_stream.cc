@@ -80,19 +80,27 @@ void TrackStream::Flush() {
   Emit(0);
 }
 
+TrackFrameInfo TrackStream::FrameInfo(const SyncedFrame& f, int64_t now_us) const {
+  TrackFrameInfo info;
+  info.t_host_us = now_us;
+  for (size_t c = 0; c < f.present.size(); ++c) {
+    if (!f.present[c]) {
+      if (c < usable_.size() && usable_[c]) info.cameras_missing = true;
+      continue;
+    }
+    info.num_cameras_present++;
+    if (c < 64) info.cameras_present_mask |= uint64_t{1} << c;
+  }
+  return info;
+}
+
 void TrackStream::Emit(int64_t now_us) {
   if (ready_.empty()) return;
   const std::vector<CameraSyncState> states = sync_.Cameras();
   for (const SyncedFrame& f : ready_) {
-    TrackFrameInfo info;
-    info.t_host_us = now_us;
+    TrackFrameInfo info = FrameInfo(f, now_us);
     for (size_t c = 0; c < f.present.size(); ++c) {
-      if (!f.present[c]) {
-        if (c < usable_.size() && usable_[c]) info.cameras_missing = true;
-        continue;
-      }
-      info.num_cameras_present++;
-      if (c < 64) info.cameras_present_mask |= uint64_t{1} << c;
+      if (!f.present[c]) continue;
       if (info.t_realtime_us == 0 && c < states.size() && states[c].anchored) {
         const int64_t seq = f.trigger + states[c].seq0;
         if (seq >= 0) {
@@ -108,18 +116,9 @@ void TrackStream::Emit(int64_t now_us) {
 
 void TrackStream::EmitTimed(int64_t now_us) {
   for (const TimedFrame& t : timed_ready_) {
-    TrackFrameInfo info;
-    info.t_host_us = now_us;
-    info.t_realtime_us = t.t_common_us;
     const SyncedFrame& f = t.frame;
-    for (size_t c = 0; c < f.present.size(); ++c) {
-      if (!f.present[c]) {
-        if (c < usable_.size() && usable_[c]) info.cameras_missing = true;
-        continue;
-      }
-      info.num_cameras_present++;
-      if (c < 64) info.cameras_present_mask |= uint64_t{1} << c;
-    }
+    TrackFrameInfo info = FrameInfo(f, now_us);
+    info.t_realtime_us = t.t_common_us;
     Track(f, &info, &t.dt);
   }
   timed_ready_.clear();

@@ -77,6 +77,8 @@ class TrackStream {
   CalibMonitor* monitor() const { return monitor_.get(); }
 
  private:
+  // A frame's cameras present, missing and its host time (not its board time).
+  TrackFrameInfo FrameInfo(const SyncedFrame& f, int64_t now_us) const;
   void Emit(int64_t now_us);
   void EmitTimed(int64_t now_us);
   void Track(const SyncedFrame& f, TrackFrameInfo* info, const std::vector<double>* dt);
