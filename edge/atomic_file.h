@@ -5,7 +5,7 @@
  * symlink), and is renamed onto NAME when complete. Two writers of one name
  * never share a temporary, a reader never sees half a file, and a killed
  * run leaves a temporary recognisable by its name. (The host's equivalent is
- * vsn::AtomicFile in host/lib/io_util.h.) */
+ * vsn::AtomicFile in host/lib/util/io_util.h.) */
 #ifndef VSN_EDGE_ATOMIC_FILE_H
 #define VSN_EDGE_ATOMIC_FILE_H
 

@@ -8,8 +8,9 @@
 
 #include "proto/vsn_check_edge_config.h"
 #include "vsn_edge_config_t.h"
+#include "proto/vsn_channels.h"
 
-static const char kChannelAll[] = "VSN_CONFIG_all";
+static const char kChannelAll[] = VSN_CHANNEL_CONFIG_ALL;
 
 /* Appends "what: why" to the refusals of the config being handled. */
 static void refuse(config_t *c, int32_t field, const char *what, const char *why) {
@@ -117,7 +118,7 @@ static void on_config(const lcm_recv_buf_t *rb, const char *channel, void *user)
 int config_init(config_t *c, lcm_t *lcm, int camera_id) {
   memset(c, 0, sizeof(*c));
   c->camera_id = camera_id;
-  snprintf(c->channel, sizeof(c->channel), "VSN_CONFIG_%d", camera_id);
+  snprintf(c->channel, sizeof(c->channel), VSN_CHANNEL_CONFIG_PREFIX "%d", camera_id);
   if (!lcm) return 0;
   /* LCM's channel argument is a regular expression: both are literal. */
   c->sub_one = lcm_subscribe(lcm, c->channel, on_config, c);

@@ -1,5 +1,6 @@
 /* publish: see publish.h. */
 #include "edge/publish.h"
+#include "proto/vsn_channels.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -64,8 +65,8 @@ static int file_log_path(const char *url, char *path, size_t n) {
 int publish_init(publish_t *p, int use_lcm, const char *url, int camera_id, char *err, int errlen) {
   memset(p, 0, sizeof(*p));
   p->camera_id = camera_id;
-  snprintf(p->blobs_channel, sizeof(p->blobs_channel), "VSN_BLOBS_%d", camera_id);
-  snprintf(p->status_channel, sizeof(p->status_channel), "VSN_STATUS_%d", camera_id);
+  snprintf(p->blobs_channel, sizeof(p->blobs_channel), VSN_CHANNEL_BLOBS_PREFIX "%d", camera_id);
+  snprintf(p->status_channel, sizeof(p->status_channel), VSN_CHANNEL_STATUS_PREFIX "%d", camera_id);
   char path[1024];
   if (use_lcm && file_log_path(url, path, sizeof(path))) {
     int rc = atomic_file_open(&p->log_file, path, err, errlen);

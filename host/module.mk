@@ -1,8 +1,8 @@
-# host/: the C++17 solver. host/lib/*.cc is libvsncal.a (camera models,
+# host/: the C++17 solver. host/lib/*/*.cc is libvsncal.a (camera models,
 # dataset I/O, wand identification, calibration, ...); host/cli/*.cc is the
 # vsncal binary, one file per subcommand (each registers itself, see
 # host/cli/command.h).
-HOST_SRCS := $(wildcard host/lib/*.cc)
+HOST_SRCS := $(wildcard host/lib/*/*.cc)
 HOST_LIB := $(OBJ)/libvsncal.a
 # libcivetweb-dev ships no pkg-config file; its CMake config links -ldl.
 CIVETWEB_LIBS := -lcivetweb -ldl
@@ -27,9 +27,9 @@ endif
 $(OBJ)/host/cli/main.cc.o: $(VERSION_H)
 
 # The live page of `--http` (host/web/console.html) as a C++ raw string,
-# included by host/lib/console_page.cc.
+# included by host/lib/console/console_page.cc.
 CONSOLE_PAGE_INC := $(GEN)/cpp/console_page.inc
 $(CONSOLE_PAGE_INC): host/web/console.html $(GEN_STAMP)
 	@mkdir -p $(@D)
 	@{ printf 'R"VSNPAGE('; cat $<; printf ')VSNPAGE"\n'; } >$@.new && mv $@.new $@
-$(OBJ)/host/lib/console_page.cc.o: $(CONSOLE_PAGE_INC)
+$(OBJ)/host/lib/console/console_page.cc.o: $(CONSOLE_PAGE_INC)

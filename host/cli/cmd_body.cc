@@ -1,6 +1,6 @@
 // vsncal body: define a rigid body from a log of it held still (its markers
 // averaged, in its own frame; layouts that cannot be identified refused), and
-// check body files against each other (host/lib/rigid_body.h).
+// check body files against each other (host/lib/track/rigid_body.h).
 #include <lcm/lcm.h>
 
 #include <algorithm>
@@ -16,12 +16,12 @@
 #include "host/cli/command.h"
 #include "host/cli/stream_args.h"
 #include "host/cli/track_input.h"
-#include "host/lib/args.h"
-#include "host/lib/calibration_io.h"
-#include "host/lib/io_util.h"
-#include "host/lib/lcm_input.h"
-#include "host/lib/rigid_body.h"
-#include "host/lib/track_stream.h"
+#include "host/lib/util/args.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/live/lcm_input.h"
+#include "host/lib/track/rigid_body.h"
+#include "host/lib/track/track_stream.h"
 
 namespace vsn {
 namespace {

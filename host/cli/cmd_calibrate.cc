@@ -1,4 +1,4 @@
-// vsncal calibrate: the whole extrinsic calibration (host/lib/calibrate.h)
+// vsncal calibrate: the whole extrinsic calibration (host/lib/calib/calibrate.h)
 // of a dataset folder or of an LCM log of the edges' messages.
 #include <algorithm>
 #include <cstdio>
@@ -8,16 +8,16 @@
 #include <string>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/calibrate.h"
-#include "host/lib/calibration_io.h"
-#include "host/lib/calibration_outcome.h"
-#include "host/lib/capture.h"
-#include "host/lib/dataset.h"
-#include "host/lib/dataset_check.h"
-#include "host/lib/interrupt.h"
-#include "host/lib/path_util.h"
-#include "host/lib/unsync.h"
+#include "host/lib/util/args.h"
+#include "host/lib/calib/calibrate.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/io/calibration_outcome.h"
+#include "host/lib/live/capture.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/calib/dataset_check.h"
+#include "host/lib/util/interrupt.h"
+#include "host/lib/util/path_util.h"
+#include "host/lib/calib/unsync.h"
 
 namespace vsn {
 namespace {
@@ -39,7 +39,7 @@ void Usage(FILE* out) {
       "                         all (the default: focal, centre and distortion)\n"
       "  --threads N            threads of the pairwise stage and the BA (default 2)\n"
       "  --no-partial           do not use partially seen wands\n"
-      "  --fallback-pairwise    the minimal pairwise stage (host/lib/pair_init.h)\n"
+      "  --fallback-pairwise    the minimal pairwise stage (host/lib/calib/pair_init.h)\n"
       "  --ceres-ba             global BA by Ceres (SPARSE_SCHUR) instead of vsn's LM\n"
       "                         (the same optimum, slower: a baseline)\n"
       "  --from FILE            start from this calibration.yaml's poses (no pairwise\n"
@@ -50,7 +50,7 @@ void Usage(FILE* out) {
       "                         camera), every other camera held at its pose\n"
       "  --unsynchronized       free-running cameras: blobs.csv's t column, offsets and\n"
       "                         rates to the reference camera's clock estimated\n"
-      "                         (host/lib/unsync.h); --time-rates also estimates rates\n"
+      "                         (host/lib/calib/unsync.h); --time-rates also estimates rates\n"
       "  --quiet                no tables, no progress lines, only errors\n"
       "  --verbose              time per stage and solver reports on stderr\n"
       "exit status: 0 every camera calibrated and none failed its checks (verdict\n"

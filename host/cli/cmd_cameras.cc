@@ -1,5 +1,5 @@
 // vsncal cameras: the edges on the network, from their status messages, and
-// their settings changed from the host (vsn.edge_config_t, host/lib/edge_config.h).
+// their settings changed from the host (vsn.edge_config_t, host/lib/live/edge_config.h).
 #include <poll.h>
 
 #include <cstdio>
@@ -10,10 +10,11 @@
 #include <lcm/lcm.h>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/edge_config.h"
-#include "host/lib/lcm_input.h"
+#include "host/lib/util/args.h"
+#include "host/lib/live/edge_config.h"
+#include "host/lib/live/lcm_input.h"
 #include "vsn/edge_config_t.hpp"
+#include "proto/vsn_channels.h"
 
 namespace vsn {
 namespace {
@@ -60,7 +61,7 @@ class EdgeLink {
       *error = "cannot open LCM provider '" + (url.empty() ? std::string("(default)") : url) + "'";
       return false;
     }
-    if (!lcm_subscribe(lcm_, "VSN_STATUS_.*", &EdgeLink::OnStatus, this)) {
+    if (!lcm_subscribe(lcm_, VSN_CHANNEL_STATUS_PREFIX ".*", &EdgeLink::OnStatus, this)) {
       *error = "cannot subscribe to VSN_STATUS_*";
       return false;
     }

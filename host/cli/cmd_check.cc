@@ -1,10 +1,10 @@
-// vsncal check: the pre-flight check of a dataset folder (host/lib/dataset_check.h).
+// vsncal check: the pre-flight check of a dataset folder (host/lib/calib/dataset_check.h).
 #include <cstdio>
 #include <string>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/dataset_check.h"
+#include "host/lib/util/args.h"
+#include "host/lib/calib/dataset_check.h"
 
 namespace vsn {
 namespace {

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/camera.h"
+#include "host/lib/util/args.h"
+#include "host/lib/camera/camera.h"
 
 namespace vsn {
 namespace {

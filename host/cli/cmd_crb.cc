@@ -1,16 +1,16 @@
 // vsncal crb: the Cramér-Rao bound of the camera centres of a simulated
-// dataset (host/lib/crb.h), from its truth folder.
+// dataset (host/lib/calib/crb.h), from its truth folder.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/crb.h"
-#include "host/lib/dataset.h"
-#include "host/lib/io_util.h"
-#include "host/lib/unsync.h"
+#include "host/lib/util/args.h"
+#include "host/lib/calib/crb.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/calib/unsync.h"
 
 namespace vsn {
 namespace {

@@ -7,10 +7,10 @@
 #include <string>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/calibration_io.h"
-#include "host/lib/crb.h"
-#include "host/lib/io_util.h"
+#include "host/lib/util/args.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/calib/crb.h"
+#include "host/lib/util/io_util.h"
 
 namespace vsn {
 namespace {

@@ -1,5 +1,5 @@
 // vsncal export: calibration.yaml -> the files of DLTdv/easyWand, anipose,
-// Pose2Sim, ROS and OpenCV's stereo functions (host/lib/export_formats.h,
+// Pose2Sim, ROS and OpenCV's stereo functions (host/lib/io/export_formats.h,
 // docs/interop.md).
 #include <cmath>
 #include <cstdio>
@@ -8,10 +8,10 @@
 #include <vector>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/calibration_io.h"
-#include "host/lib/export_formats.h"
-#include "host/lib/path_util.h"
+#include "host/lib/util/args.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/io/export_formats.h"
+#include "host/lib/util/path_util.h"
 
 namespace vsn {
 namespace {

@@ -1,6 +1,6 @@
 // vsncal import: other tools' wand recordings into the interchange dataset
 // folder. `import dltdv`: DLTdv / easyWand / Argus xypts CSV files and
-// easyWand's camera profile (host/lib/interop_dltdv.h, docs/interop.md).
+// easyWand's camera profile (host/lib/io/interop_dltdv.h, docs/interop.md).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -8,11 +8,11 @@
 #include <vector>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/dataset.h"
-#include "host/lib/interop_dltdv.h"
-#include "host/lib/io_util.h"
-#include "host/lib/path_util.h"
+#include "host/lib/util/args.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/io/interop_dltdv.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/util/path_util.h"
 
 namespace vsn {
 namespace {

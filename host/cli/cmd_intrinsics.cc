@@ -1,5 +1,5 @@
 // vsncal intrinsics: intrinsic calibration of one camera from checkerboard
-// images (see host/lib/intrinsics.h).
+// images (see host/lib/calib/intrinsics.h).
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -14,8 +14,8 @@
 #include <sys/stat.h>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/intrinsics.h"
+#include "host/lib/util/args.h"
+#include "host/lib/calib/intrinsics.h"
 
 namespace vsn {
 namespace {

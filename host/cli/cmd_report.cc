@@ -1,12 +1,12 @@
 // vsncal report: a calibration as one self-contained HTML page
-// (host/lib/report.h).
+// (host/lib/report/report.h).
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
 #include "host/cli/command.h"
-#include "host/lib/args.h"
-#include "host/lib/report.h"
+#include "host/lib/util/args.h"
+#include "host/lib/report/report.h"
 
 namespace vsn {
 namespace {

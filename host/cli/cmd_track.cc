@@ -1,5 +1,5 @@
 // vsncal track: the edges' blob lists (live LCM or a log) -> synchronized
-// frames -> 3-D markers with identities (host/lib/track.h), published as
+// frames -> 3-D markers with identities (host/lib/track/track.h), published as
 // vsn.markers3d_t on VSN_MARKERS3D and optionally written as CSV.
 #include <lcm/lcm.h>
 #include <unistd.h>
@@ -21,23 +21,24 @@
 #include "host/cli/stream_args.h"
 #include "host/cli/track_console.h"
 #include "host/cli/track_input.h"
-#include "host/lib/args.h"
-#include "host/lib/calib_output.h"
-#include "host/lib/calibration_io.h"
-#include "host/lib/io_util.h"
-#include "host/lib/lcm_input.h"
-#include "host/lib/rigid_body.h"
-#include "host/lib/track_stream.h"
+#include "host/lib/util/args.h"
+#include "host/lib/track/calib_output.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/live/lcm_input.h"
+#include "host/lib/track/rigid_body.h"
+#include "host/lib/track/track_stream.h"
 #include "vsn/calib_status_t.hpp"
 #include "vsn/markers3d_t.hpp"
 #include "vsn/rigid_body_t.hpp"
+#include "proto/vsn_channels.h"
 
 namespace vsn {
 namespace {
 
-constexpr char kChannel[] = "VSN_MARKERS3D";
-constexpr char kBodiesChannel[] = "VSN_BODIES";
-constexpr char kCalibChannel[] = "VSN_CALIB_STATUS";
+constexpr char kChannel[] = VSN_CHANNEL_MARKERS3D;
+constexpr char kBodiesChannel[] = VSN_CHANNEL_BODIES;
+constexpr char kCalibChannel[] = VSN_CHANNEL_CALIB_STATUS;
 
 void PrintHelp(FILE* out) {
   std::fprintf(
@@ -306,7 +307,7 @@ int RunTrackCommand(int argc, char** argv) {
     return 1;
   }
 
-  // Calibration monitoring (host/lib/calib_monitor.h): status once a second
+  // Calibration monitoring (host/lib/track/calib_monitor.h): status once a second
   // and at changes; a new calibration-NNNN.yaml at every change.
   int generation = 0, next_number = NextCalibrationNumber(calib_dir), calib_errors = 0;
   int64_t t0_us = -1;

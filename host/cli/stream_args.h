@@ -4,8 +4,8 @@
 
 #include <string>
 
-#include "host/lib/args.h"
-#include "host/lib/sync.h"
+#include "host/lib/util/args.h"
+#include "host/lib/live/sync.h"
 
 namespace vsn {
 

@@ -2,8 +2,8 @@
 
 #include <cstdio>
 
-#include "host/lib/console_page.h"
-#include "host/lib/lcm_input.h"
+#include "host/lib/console/console_page.h"
+#include "host/lib/live/lcm_input.h"
 
 namespace vsn {
 

@@ -1,15 +1,15 @@
-// The live page of `vsncal track --http` (host/lib/console_server.h): the
+// The live page of `vsncal track --http` (host/lib/console/console_server.h): the
 // tracking thread hands each output frame here; a snapshot
-// (host/lib/console_state.h) is built and published at most 10 times a
+// (host/lib/console/console_state.h) is built and published at most 10 times a
 // second, so the server never holds the tracking.
 #pragma once
 
 #include <string>
 #include <vector>
 
-#include "host/lib/console_server.h"
-#include "host/lib/console_state.h"
-#include "host/lib/track_stream.h"
+#include "host/lib/console/console_server.h"
+#include "host/lib/console/console_state.h"
+#include "host/lib/track/track_stream.h"
 
 namespace vsn {
 

@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "host/cli/stream_args.h"
-#include "host/lib/camera.h"
-#include "host/lib/lcm_input.h"
-#include "host/lib/track_stream.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/live/lcm_input.h"
+#include "host/lib/track/track_stream.h"
 
 namespace vsn {
 

@@ -10,7 +10,7 @@ FUZZERS := $(addprefix $(FUZZ_OUT)/,$(FUZZ_NAMES))
 
 FUZZ_OBJS_fuzz_lcm := $(PROTO_OBJS)
 FUZZ_LIBS_fuzz_lcm := $(LCM_LIBS)
-FUZZ_OBJS_fuzz_dataset := $(call objs_of,host/lib/dataset.cc host/lib/camera.cc host/lib/io_util.cc host/lib/yaml_util.cc)
+FUZZ_OBJS_fuzz_dataset := $(call objs_of,host/lib/dataset/dataset.cc host/lib/camera/camera.cc host/lib/util/io_util.cc host/lib/util/yaml_util.cc)
 FUZZ_LIBS_fuzz_dataset := $(OPENCV_LIBS)
 -include $(wildcard tests/fuzz/fuzz_*.mk)
 
@@ -29,14 +29,14 @@ fuzzers:
 endif
 
 FUZZ_OBJS_fuzz_blobs := $(call objs_of,edge/blobs.c)
-FUZZ_OBJS_fuzz_wand_id := $(call objs_of,host/lib/wand_id.cc host/lib/camera.cc host/lib/io_util.cc \
-                            host/lib/yaml_util.cc host/lib/dataset.cc)
+FUZZ_OBJS_fuzz_wand_id := $(call objs_of,host/lib/calib/wand_id.cc host/lib/camera/camera.cc host/lib/util/io_util.cc \
+                            host/lib/util/yaml_util.cc host/lib/dataset/dataset.cc)
 FUZZ_LIBS_fuzz_wand_id := $(OPENCV_LIBS)
 
-FUZZ_OBJS_fuzz_calibration := $(call objs_of,host/lib/calibration_io.cc host/lib/camera.cc \
-                                host/lib/io_util.cc host/lib/yaml_util.cc)
+FUZZ_OBJS_fuzz_calibration := $(call objs_of,host/lib/io/calibration_io.cc host/lib/camera/camera.cc \
+                                host/lib/util/io_util.cc host/lib/util/yaml_util.cc)
 FUZZ_LIBS_fuzz_calibration := $(OPENCV_LIBS)
-FUZZ_OBJS_fuzz_event_log := $(call objs_of,host/lib/event_log.cc)
+FUZZ_OBJS_fuzz_event_log := $(call objs_of,host/lib/io/event_log.cc)
 
 FUZZ_OBJS_fuzz_rigid_body := $(PROTO_OBJS)
 FUZZ_LIBS_fuzz_rigid_body := $(LCM_LIBS)

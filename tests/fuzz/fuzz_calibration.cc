@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "host/lib/calibration_io.h"
+#include "host/lib/io/calibration_io.h"
 #include "tests/fuzz/fuzz_require.h"
 
 using vsn_fuzz::Require;

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/camera.h"
-#include "host/lib/dataset.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/dataset/dataset.h"
 #include "tests/fuzz/fuzz_require.h"
 
 using vsn_fuzz::Require;

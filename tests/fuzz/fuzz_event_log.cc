@@ -1,4 +1,4 @@
-// Fuzzes the checked LCM event-log reader (host/lib/event_log.h) on a memfd
+// Fuzzes the checked LCM event-log reader (host/lib/io/event_log.h) on a memfd
 // holding the input: it must never crash, never allocate more than the
 // input's size per event, account for every byte (events + skipped = size),
 // and hand out only events whose lengths fit.
@@ -8,7 +8,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
-#include "host/lib/event_log.h"
+#include "host/lib/io/event_log.h"
 #include "tests/fuzz/fuzz_require.h"
 
 using vsn_fuzz::Require;

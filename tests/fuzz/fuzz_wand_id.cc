@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "host/lib/camera.h"
-#include "host/lib/wand_id.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/calib/wand_id.h"
 #include "tests/fuzz/fuzz_require.h"
 
 using vsn_fuzz::Require;

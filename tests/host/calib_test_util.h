@@ -12,8 +12,8 @@
 
 #include <Eigen/Geometry>
 
-#include "host/lib/calibrate.h"
-#include "host/lib/observations.h"
+#include "host/lib/calib/calibrate.h"
+#include "host/lib/calib/observations.h"
 #include "tools/vsnsim/sim.h"
 
 namespace calibtest {

@@ -15,9 +15,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "host/lib/camera.h"
-#include "host/lib/dataset.h"
-#include "host/lib/geometry.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/geometry/geometry.h"
 
 namespace synth {
 

@@ -1,11 +1,11 @@
-// host/lib/args.h, the one argument parser: `--name value` and
+// host/lib/util/args.h, the one argument parser: `--name value` and
 // `--name=value` alike, positional arguments anywhere, `--` ends the options,
 // numbers strict (whole text, in range, finite), and every usage error makes
 // the parse stop with failed() or a false return.
 #include <string>
 #include <vector>
 
-#include "host/lib/args.h"
+#include "host/lib/util/args.h"
 #include "tests/cmocka_cxx.h"  // last
 
 namespace {

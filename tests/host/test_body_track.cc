@@ -1,4 +1,4 @@
-// Rigid bodies (host/lib/rigid_body.h, host/lib/body_track.h) on vsnsim's
+// Rigid bodies (host/lib/track/rigid_body.h, host/lib/track/body_track.h) on vsnsim's
 // bodies in paper8 with the true calibration: the pose from the 2-D blobs
 // against the truth and against the Cramer-Rao bound of a pose from the same
 // observations; three bodies crossing with occluded markers and spurious
@@ -16,10 +16,10 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
-#include "host/lib/body_track.h"
-#include "host/lib/io_util.h"
-#include "host/lib/rigid_body.h"
-#include "host/lib/track.h"
+#include "host/lib/track/body_track.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/track/rigid_body.h"
+#include "host/lib/track/track.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
 #include "tests/cmocka_cxx.h"  // last

@@ -1,4 +1,4 @@
-// The wand bundle adjuster of host/lib/bundle_lm.h against Ceres on the same
+// The wand bundle adjuster of host/lib/optim/bundle_lm.h against Ceres on the same
 // problems (squared and robust losses, fisheye and plumb_bob cameras), its
 // threads, its failure on an invalid start, and the reduced camera system
 // against a dense JᵀJ built by finite differences.
@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <random>
 
-#include "host/lib/bundle.h"
-#include "host/lib/bundle_lm.h"
-#include "host/lib/calibrate.h"
+#include "host/lib/optim/bundle.h"
+#include "host/lib/optim/bundle_lm.h"
+#include "host/lib/calib/calibrate.h"
 #include "tests/host/calib_test_util.h"
 
 #include "tests/cmocka_cxx.h"  // last

@@ -1,4 +1,4 @@
-// The calibration monitor (host/lib/calib_monitor.h) on simulated rigid-body
+// The calibration monitor (host/lib/track/calib_monitor.h) on simulated rigid-body
 // tracking in paper8 (vsnsim's bumps): detection delay, the recovered pose
 // against the Cramer-Rao bound of resection from the same markers, tracking
 // accuracy after the recovery, two cameras at once, and no false alarm
@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/calib_monitor.h"
-#include "host/lib/resection.h"
-#include "host/lib/track.h"
+#include "host/lib/track/calib_monitor.h"
+#include "host/lib/estimators/resection.h"
+#include "host/lib/track/track.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
 #include "tests/cmocka_cxx.h"  // last

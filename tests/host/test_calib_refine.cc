@@ -1,4 +1,4 @@
-// Continuous refinement (host/lib/calib_refine.h) on simulated rigid-body
+// Continuous refinement (host/lib/track/calib_refine.h) on simulated rigid-body
 // tracking in paper8 with two cameras drifting at 0.05 deg/min (vsnsim's
 // drift, the rate; 15 s: the refiner's windows and periods are the
 // defaults, so a faster drift over a shorter run would change what is
@@ -16,7 +16,7 @@
 
 #include <Eigen/Cholesky>
 
-#include "host/lib/calib_refine.h"
+#include "host/lib/track/calib_refine.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
 #include "tests/cmocka_cxx.h"  // last

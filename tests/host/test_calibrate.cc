@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "host/lib/calibrate.h"
+#include "host/lib/calib/calibrate.h"
 #include "tests/host/calib_test_util.h"
 
 #include "tests/cmocka_cxx.h"  // last

@@ -8,8 +8,8 @@
 
 #include <ceres/ceres.h>
 
-#include "host/lib/calibrate.h"
-#include "host/lib/crb.h"
+#include "host/lib/calib/calibrate.h"
+#include "host/lib/calib/crb.h"
 #include "tests/host/calib_test_util.h"
 
 #include "tests/cmocka_cxx.h"  // last
@@ -154,7 +154,7 @@ void test_crb_efficiency(void **) {
   assert_true(std::abs(std_rms / crb_rms - 1) < 0.15);
 }
 
-// The Schur-complement covariance of host/lib/bundle.cc against
+// The Schur-complement covariance of host/lib/optim/bundle.cc against
 // ceres::Covariance (DENSE_SVD) on the same problem.
 void test_covariance_matches_ceres(void **) {
   vsn::sim::Scene scene;

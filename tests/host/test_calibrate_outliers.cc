@@ -7,8 +7,8 @@
 #include <cstdlib>
 #include <tuple>
 
-#include "host/lib/calibrate.h"
-#include "host/lib/crb.h"
+#include "host/lib/calib/calibrate.h"
+#include "host/lib/calib/crb.h"
 #include "tests/host/calib_test_util.h"
 #include "tests/host/real_data_util.h"
 

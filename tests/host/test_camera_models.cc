@@ -10,9 +10,9 @@
 #include <ceres/ceres.h>
 #include <opencv2/calib3d.hpp>
 
-#include "host/lib/camera.h"
-#include "host/lib/dataset.h"
-#include "host/lib/io_util.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/util/io_util.h"
 
 #include "tests/cmocka_cxx.h"  // last
 

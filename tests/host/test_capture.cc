@@ -26,11 +26,11 @@
 
 #include <lcm/eventlog.h>
 
-#include "host/lib/capture.h"
-#include "host/lib/dataset.h"
-#include "host/lib/io_util.h"
-#include "host/lib/lcm_input.h"
-#include "host/lib/wand_id.h"
+#include "host/lib/live/capture.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/live/lcm_input.h"
+#include "host/lib/calib/wand_id.h"
 #include "tools/vsnsim/sim.h"
 #include "vsn/blob_list_t.hpp"
 #include "vsn/edge_status_t.hpp"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# vsncal check through the binary (host/lib/dataset_check.h): on a clean
+# vsncal check through the binary (host/lib/calib/dataset_check.h): on a clean
 # simulated chain (only neighbours overlap) its numbers equal those counted
 # here from blobs.csv and those vsnsim prints from its truth; then one fault
 # at a time: a duplicate row (a warning, the camera-frame loses its exact

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The one argument convention (host/lib/args.h) in every vsncal command and
+# The one argument convention (host/lib/util/args.h) in every vsncal command and
 # vsnsim: --help exits 0 with the usage on stdout; an unknown option, a
 # number that does not parse, a missing value and a flag given a value each
 # exit 2 with one line on stderr naming the option, and nothing on stdout.

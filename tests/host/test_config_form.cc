@@ -1,11 +1,11 @@
-// The live page's camera settings (host/lib/console_config.h): POST /config
+// The live page's camera settings (host/lib/console/console_config.h): POST /config
 // bodies parsed into an edge config request or refused with a one-line
 // reason, and a sender on memq:// publishing them with increasing sequence
 // numbers (no network).
 #include <string>
 #include <vector>
 
-#include "host/lib/console_config.h"
+#include "host/lib/console/console_config.h"
 #include "vsn/edge_config_t.hpp"
 #include "tests/cmocka_cxx.h"
 

@@ -1,4 +1,4 @@
-// The live page's server (host/lib/console_server.h) on 127.0.0.1: the
+// The live page's server (host/lib/console/console_server.h) on 127.0.0.1: the
 // --http address forms, the snapshot served at /state, the token rules on
 // loopback, and that a client which never reads does not hold Publish.
 #include <arpa/inet.h>
@@ -12,7 +12,7 @@
 #include <cstring>
 #include <string>
 
-#include "host/lib/console_server.h"
+#include "host/lib/console/console_server.h"
 #include "tests/cmocka_cxx.h"
 
 using vsn::ConsoleServer;

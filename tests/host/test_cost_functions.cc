@@ -10,8 +10,8 @@
 
 #include <ceres/ceres.h>
 
-#include "host/lib/camera.h"
-#include "host/lib/cost_functions.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/estimators/cost_functions.h"
 
 #include "tests/cmocka_cxx.h"  // last
 

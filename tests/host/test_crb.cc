@@ -1,4 +1,4 @@
-// vsncal crb's bound (host/lib/crb.h): the wand-only bound equals the
+// vsncal crb's bound (host/lib/calib/crb.h): the wand-only bound equals the
 // covariance of the bundle adjustment's own path (bundle.h) at the truth;
 // with unpaired points it equals Ceres's covariance of the same problem on a
 // tiny scene, and is smaller than without them; it scales with sigma; free
@@ -13,9 +13,9 @@
 #include <ceres/manifold.h>
 #include <ceres/sphere_manifold.h>
 
-#include "host/lib/bundle.h"
-#include "host/lib/cost_functions.h"
-#include "host/lib/crb.h"
+#include "host/lib/optim/bundle.h"
+#include "host/lib/estimators/cost_functions.h"
+#include "host/lib/calib/crb.h"
 #include "tools/vsnsim/sim.h"
 
 #include "tests/cmocka_cxx.h"  // last

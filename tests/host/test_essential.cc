@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "host/lib/essential.h"
+#include "host/lib/estimators/essential.h"
 #include "tests/host/synth_rig.h"
 
 #include "tests/cmocka_cxx.h"  // last

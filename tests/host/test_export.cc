@@ -19,9 +19,9 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
-#include "host/lib/calibration_io.h"
-#include "host/lib/export_formats.h"
-#include "host/lib/io_util.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/io/export_formats.h"
+#include "host/lib/util/io_util.h"
 #include "tests/cmocka_cxx.h"  // last
 
 namespace {

@@ -13,11 +13,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "host/lib/calibration_io.h"
-#include "host/lib/event_log.h"
-#include "host/lib/io_util.h"
-#include "host/lib/lcm_input.h"
-#include "host/lib/sync.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/io/event_log.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/live/lcm_input.h"
+#include "host/lib/live/sync.h"
 #include "tests/cmocka_cxx.h"  // last
 
 namespace {

@@ -11,9 +11,9 @@
 
 #include <unistd.h>
 
-#include "host/lib/dataset.h"
-#include "host/lib/interop_dltdv.h"
-#include "host/lib/io_util.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/io/interop_dltdv.h"
+#include "host/lib/util/io_util.h"
 #include "tests/cmocka_cxx.h"  // last
 
 namespace {

@@ -27,8 +27,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "host/lib/camera.h"
-#include "host/lib/intrinsics.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/calib/intrinsics.h"
 
 #include "tests/cmocka_cxx.h"  // last
 

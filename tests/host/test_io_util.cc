@@ -13,7 +13,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "host/lib/io_util.h"
+#include "host/lib/util/io_util.h"
 #include "tests/cmocka_cxx.h"  // last
 
 namespace {

@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <string>
 
-#include "host/lib/pair_init.h"
-#include "host/lib/wand_id.h"
+#include "host/lib/calib/pair_init.h"
+#include "host/lib/calib/wand_id.h"
 #include "tests/host/calib_test_util.h"
 
 #include "tests/cmocka_cxx.h"  // last

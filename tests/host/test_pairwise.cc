@@ -9,9 +9,9 @@
 #include <cstring>
 #include <vector>
 
-#include "host/lib/pairwise.h"
-#include "host/lib/point_selection.h"
-#include "host/lib/wand_id.h"
+#include "host/lib/calib/pairwise.h"
+#include "host/lib/estimators/point_selection.h"
+#include "host/lib/calib/wand_id.h"
 #include "tests/host/synth_rig.h"
 #include "tools/vsnsim/sim.h"
 

@@ -18,10 +18,10 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/pairwise.h"
-#include "host/lib/point_selection.h"
-#include "host/lib/ransac.h"
-#include "host/lib/wand_id.h"
+#include "host/lib/calib/pairwise.h"
+#include "host/lib/estimators/point_selection.h"
+#include "host/lib/estimators/ransac.h"
+#include "host/lib/calib/wand_id.h"
 #include "tools/vsnsim/sim.h"
 
 #include "tests/cmocka_cxx.h"  // last

@@ -18,11 +18,11 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "host/lib/calibration_io.h"
-#include "host/lib/io_util.h"
-#include "host/lib/pairwise.h"
-#include "host/lib/report.h"
-#include "host/lib/svg.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/calib/pairwise.h"
+#include "host/lib/report/report.h"
+#include "host/lib/report/svg.h"
 #include "tools/vsnsim/sim.h"
 
 #include "tests/cmocka_cxx.h"  // last

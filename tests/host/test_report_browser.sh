@@ -165,7 +165,7 @@ check "real page: SVG parts are well-formed XML" svg_well_formed "$T/real.html" 
 check "real page loads in headless chromium" browse "$T/real.html" "$T/real"
 check "real page: no console errors" no_console_errors "$T/real"
 kmeans="k-means++ point selection is not drawn"
-[ -f "$ROOT/host/lib/point_selection.h" ] && kmeans="k-means++: 300 of"
+[ -f "$ROOT/host/lib/estimators/point_selection.h" ] && kmeans="k-means++: 300 of"
 check "real page: rendered with every part" dom_rendered "$T/real" "<svg" "5 of 5 calibrated" \
   "Adjacency matrix" "error vs truth (mm)" "after rigid alignment" "Reprojection residuals" \
   "Wand length error" "$kmeans" "None rejected" "no sweep yet"

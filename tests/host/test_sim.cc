@@ -18,8 +18,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "host/lib/dataset.h"
-#include "host/lib/io_util.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/util/io_util.h"
 #include "proto/vsn_check.h"
 #include "tools/vsnsim/check.h"
 #include "tools/vsnsim/sim.h"

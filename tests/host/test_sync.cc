@@ -12,7 +12,7 @@
 #include <random>
 #include <vector>
 
-#include "host/lib/sync.h"
+#include "host/lib/live/sync.h"
 
 #include "tests/cmocka_cxx.h"  // last
 

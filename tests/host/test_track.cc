@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/track.h"
+#include "host/lib/track/track.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
 #include "tests/cmocka_cxx.h"  // last

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/calibration_io.h"
-#include "host/lib/lcm_input.h"
-#include "host/lib/track_stream.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/live/lcm_input.h"
+#include "host/lib/track/track_stream.h"
 #include "proto/vsn_check_markers3d.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/track_stream.h"
+#include "host/lib/track/track_stream.h"
 #include "tools/vsnsim/sim.h"
 #include "vsn/blob_list_t.hpp"
 #include "tests/cmocka_cxx.h"  // last

@@ -1,15 +1,15 @@
 // Free-running, unsynchronized cameras (issue 22): blobs.csv's t column,
 // vsnsim's free-running cameras, and calibrate --unsynchronized
-// (host/lib/unsync.h) against the truth, nearest-frame pairing and the
+// (host/lib/calib/unsync.h) against the truth, nearest-frame pairing and the
 // synchronized path.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 
-#include "host/lib/calibrate.h"
-#include "host/lib/dataset.h"
-#include "host/lib/unsync.h"
+#include "host/lib/calib/calibrate.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/calib/unsync.h"
 #include "tests/host/calib_test_util.h"
 
 #include "tests/cmocka_cxx.h"  // last

@@ -5,7 +5,7 @@
 
 #include <Eigen/Geometry>
 
-#include "host/lib/vision_graph.h"
+#include "host/lib/calib/vision_graph.h"
 
 #include "tests/cmocka_cxx.h"  // last
 

@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "host/lib/wand_id.h"
+#include "host/lib/calib/wand_id.h"
 #include "tests/host/synth_rig.h"
 
 #include "tests/cmocka_cxx.h"  // last

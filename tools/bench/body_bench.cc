@@ -17,12 +17,13 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/track_stream.h"
+#include "host/lib/track/track_stream.h"
 #include "tools/bench/latency_bench.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
 #include "vsn/markers3d_t.hpp"
 #include "vsn/rigid_body_t.hpp"
+#include "proto/vsn_channels.h"
 
 namespace {
 
@@ -99,7 +100,8 @@ int main() {
     stream.on_frame = [&](const TrackFrame& f, const TrackFrameInfo& info) {
       ToMarkersMessage(f, info, &out);
       const int n = out.encode(buf.data(), 0, static_cast<int>(buf.size()));
-      if (n > 0 && lcm_publish(lcm, "VSN_MARKERS3D", buf.data(), static_cast<unsigned>(n)) == 0)
+      if (n > 0 &&
+          lcm_publish(lcm, VSN_CHANNEL_MARKERS3D, buf.data(), static_cast<unsigned>(n)) == 0)
         published++;
       if (rep == 0) markers_out += static_cast<int64_t>(f.markers.size());
       if (!with_bodies) {
@@ -110,7 +112,7 @@ int main() {
     stream.on_bodies = [&](const BodyFrame& f, const TrackFrameInfo& info) {
       ToBodiesMessage(f, bodies, info, &body_msg);
       const int n = body_msg.encode(buf.data(), 0, static_cast<int>(buf.size()));
-      if (n > 0 && lcm_publish(lcm, "VSN_BODIES", buf.data(), static_cast<unsigned>(n)) == 0)
+      if (n > 0 && lcm_publish(lcm, VSN_CHANNEL_BODIES, buf.data(), static_cast<unsigned>(n)) == 0)
         published++;
       if (rep == kRuns)
         for (const BodyPose& p : f.bodies) poses_out += p.measured;

@@ -16,9 +16,9 @@
 
 #include <lcm/eventlog.h>
 
-#include "host/lib/capture.h"
-#include "host/lib/lcm_input.h"
-#include "host/lib/sync.h"
+#include "host/lib/live/capture.h"
+#include "host/lib/live/lcm_input.h"
+#include "host/lib/live/sync.h"
 #include "proto/vsn_check.h"
 #include "tools/vsnsim/sim.h"
 #include "vsn/blob_list_t.hpp"

@@ -16,11 +16,12 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/lcm_input.h"
-#include "host/lib/track_stream.h"
+#include "host/lib/live/lcm_input.h"
+#include "host/lib/track/track_stream.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
 #include "vsn/blob_list_t.hpp"
+#include "proto/vsn_channels.h"
 
 namespace vsn {
 namespace bench {
@@ -141,7 +142,8 @@ inline std::vector<std::vector<std::vector<uint8_t>>> EncodeBlobMessages(
 class TriggerFeeder {
  public:
   TriggerFeeder(const char* bench, const std::vector<Camera>& cams) : bench_(bench), cams_(cams) {
-    for (size_t c = 0; c < cams.size(); ++c) channels_.push_back("VSN_BLOBS_" + std::to_string(c));
+    for (size_t c = 0; c < cams.size(); ++c)
+      channels_.push_back(VSN_CHANNEL_BLOBS_PREFIX + std::to_string(c));
   }
   double DecodeUs(const std::vector<std::vector<uint8_t>>& msgs, int64_t recv) {
     const auto d0 = Clock::now();

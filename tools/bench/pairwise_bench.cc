@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/pairwise.h"
-#include "host/lib/wand_id.h"
+#include "host/lib/calib/pairwise.h"
+#include "host/lib/calib/wand_id.h"
 #include "tools/vsnsim/sim.h"
 
 namespace {

@@ -16,11 +16,12 @@
 #include <string>
 #include <vector>
 
-#include "host/lib/track_stream.h"
+#include "host/lib/track/track_stream.h"
 #include "tools/bench/latency_bench.h"
 #include "tools/vsnsim/rigid_body.h"
 #include "tools/vsnsim/sim.h"
 #include "vsn/markers3d_t.hpp"
+#include "proto/vsn_channels.h"
 
 namespace {
 
@@ -81,7 +82,7 @@ int main() {
   // each trigger's latency is its smallest over the runs, which removes
   // preemption by other processes but keeps every frame's own cost. The raw
   // figures over all runs and the thread CPU time are printed too.
-  // The calibration monitor (host/lib/calib_monitor.h) runs after the frame
+  // The calibration monitor (host/lib/track/calib_monitor.h) runs after the frame
   // is published: with it on, the publish latency and the time until the
   // last message's processing is done (monitor included) are timed too. The
   // monitored runs refine continuously too (a window solved every 2 s of the
@@ -123,7 +124,8 @@ int main() {
     stream.on_frame = [&](const TrackFrame& f, const TrackFrameInfo& info) {
       ToMarkersMessage(f, info, &out);
       const int n = out.encode(buf.data(), 0, static_cast<int>(buf.size()));
-      if (n > 0 && lcm_publish(lcm, "VSN_MARKERS3D", buf.data(), static_cast<unsigned>(n)) == 0)
+      if (n > 0 &&
+          lcm_publish(lcm, VSN_CHANNEL_MARKERS3D, buf.data(), static_cast<unsigned>(n)) == 0)
         published++;
       if (rep == 0) markers_out += static_cast<int64_t>(f.markers.size());
       t_pub = Clock::now();

@@ -10,12 +10,13 @@
 #include <cstring>
 #include <thread>
 
-#include "host/lib/event_log.h"
-#include "host/lib/io_util.h"
+#include "host/lib/io/event_log.h"
+#include "host/lib/util/io_util.h"
 #include "tools/vsnsim/rng.h"
 #include "tools/vsnsim/sim.h"
 #include "vsn/blob_list_t.hpp"
 #include "vsn/edge_status_t.hpp"
+#include "proto/vsn_channels.h"
 
 namespace vsn {
 namespace sim {
@@ -62,8 +63,8 @@ bool ForEachLcmEvent(const Scene& scene, const SimResult& result,
   std::vector<int64_t> pending_drops(M, 0), total_drops(M, 0), frames_done(M, 0);
   std::vector<std::string> blob_channel(M), status_channel(M);
   for (int c = 0; c < M; ++c) {
-    blob_channel[c] = "VSN_BLOBS_" + std::to_string(c);
-    status_channel[c] = "VSN_STATUS_" + std::to_string(c);
+    blob_channel[c] = VSN_CHANNEL_BLOBS_PREFIX + std::to_string(c);
+    status_channel[c] = VSN_CHANNEL_STATUS_PREFIX + std::to_string(c);
   }
   std::vector<LcmEvent> events, late;  // late: delayed into the next trigger's batch
   const Imperfections& imp = scene.imperfections;

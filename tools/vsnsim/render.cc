@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "host/lib/io_util.h"
+#include "host/lib/util/io_util.h"
 #include "tools/vsnsim/rng.h"
 #include "tools/vsnsim/sim.h"
 

@@ -10,11 +10,12 @@
 
 #include <Eigen/Geometry>
 
-#include "host/lib/calibration_io.h"
-#include "host/lib/event_log.h"
-#include "host/lib/io_util.h"
-#include "host/lib/rigid_body.h"
+#include "host/lib/io/calibration_io.h"
+#include "host/lib/io/event_log.h"
+#include "host/lib/util/io_util.h"
+#include "host/lib/track/rigid_body.h"
 #include "vsn/blob_list_t.hpp"
+#include "proto/vsn_channels.h"
 
 namespace vsn {
 namespace sim {
@@ -215,7 +216,7 @@ bool WriteRigidBodyLog(const std::string& path, const Scene& scene, const RigidB
       evs.push_back(std::move(e));
     }
     for (const Ev& e : evs) {
-      const std::string channel = "VSN_BLOBS_" + std::to_string(e.camera);
+      const std::string channel = VSN_CHANNEL_BLOBS_PREFIX + std::to_string(e.camera);
       if (!WriteLogEvent(log.file(), eventnum++, e.recv, channel, e.data.data(),
                          static_cast<int32_t>(e.data.size())))
         ok = false;

@@ -12,7 +12,7 @@
 
 #include <Eigen/Core>
 
-#include "host/lib/geometry.h"
+#include "host/lib/geometry/geometry.h"
 #include "tools/vsnsim/sim.h"
 
 namespace vsn {

@@ -4,7 +4,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "host/lib/io_util.h"
+#include "host/lib/util/io_util.h"
 #include "tools/vsnsim/sim.h"
 
 namespace vsn {

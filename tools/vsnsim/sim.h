@@ -17,16 +17,16 @@
 
 #include <Eigen/Core>
 
-#include "host/lib/camera.h"
-#include "host/lib/dataset.h"
-#include "host/lib/geometry.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/dataset/dataset.h"
+#include "host/lib/geometry/geometry.h"
 
 namespace vsn {
 namespace sim {
 
 struct SimCamera {
   std::string name;        // "cam0", "Cam1", ... (free text, for reports)
-  Camera camera;           // model, resolution, intrinsics (host/lib/camera.h)
+  Camera camera;           // model, resolution, intrinsics (host/lib/camera/camera.h)
   Rigid3d cam_from_world;  // x_cam = R x_world + t
 };
 

@@ -5,8 +5,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "host/lib/camera.h"
-#include "host/lib/io_util.h"
+#include "host/lib/camera/camera.h"
+#include "host/lib/util/io_util.h"
 #include "tools/vsnsim/sim.h"
 
 namespace vsn {

@@ -1,0 +1,1429 @@
+#include "host/lib/calib/calibrate.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "host/lib/calib/metrics.h"
+#include "host/lib/calib/pair_init.h"
+#include "host/lib/optim/frame_fit.h"
+#include "host/lib/calib/registration.h"
+#include "host/lib/estimators/resection.h"
+#include "host/lib/optim/standardized_residuals.h"
+#include "host/lib/calib/pairwise.h"
+#include "host/lib/calib/verdict.h"
+#include "host/lib/calib/world_frame.h"
+
+namespace vsn {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class StageTimer {
+ public:
+  StageTimer(CalibrationResult* result, const CalibrateOptions& opt)
+      : result_(result), verbose_(opt.verbose), progress_(opt.progress && !opt.verbose) {}
+  void Done(const char* stage) {
+    const auto now = Clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    result_->stage_seconds.emplace_back(stage, s);
+    if (verbose_) std::fprintf(stderr, "calibrate: %-28s %8.3f s\n", stage, s);
+    last_ = now;
+    if (!progress_) return;
+    // A long run (over 2 s) says where it is, one line per stage; the
+    // stages done before that in one line.
+    double total = 0;
+    for (const auto& st : result_->stage_seconds) total += st.second;
+    if (total < 2.0) return;
+    if (total - s < 2.0) {
+      std::string done;
+      for (const auto& st : result_->stage_seconds) done += (done.empty() ? "" : ", ") + st.first;
+      std::fprintf(stderr, "calibrate: %s done (%.1f s)\n", done.c_str(), total);
+      return;
+    }
+    std::fprintf(stderr, "calibrate: %s done (%.1f s, %.1f s in all)\n", stage, s, total);
+  }
+  bool progress() const { return progress_; }
+  // Seconds since the current stage started, and since the run started.
+  double StageSeconds() const {
+    return std::chrono::duration<double>(Clock::now() - last_).count();
+  }
+  double RunSeconds() const {
+    double total = StageSeconds();
+    for (const auto& st : result_->stage_seconds) total += st.second;
+    return total;
+  }
+
+ private:
+  CalibrationResult* result_;
+  bool verbose_, progress_;
+  Clock::time_point last_ = Clock::now();
+};
+
+// The blobs of one camera-frame in a dataset sorted by (frame, camera).
+class BlobIndex {
+ public:
+  explicit BlobIndex(const std::vector<BlobObservation>& blobs) : blobs_(blobs) {
+    size_t i = 0;
+    while (i < blobs.size()) {
+      size_t j = i;
+      while (j < blobs.size() && blobs[j].frame == blobs[i].frame &&
+             blobs[j].camera == blobs[i].camera)
+        ++j;
+      keys_.push_back({blobs[i].frame, blobs[i].camera});
+      ranges_.push_back({i, j});
+      i = j;
+    }
+  }
+  // [begin, end) into the blobs; empty when none.
+  std::pair<size_t, size_t> Find(int64_t frame, int camera) const {
+    const std::pair<int64_t, int> key(frame, camera);
+    auto it = std::lower_bound(keys_.begin(), keys_.end(), key);
+    if (it == keys_.end() || *it != key) return {0, 0};
+    return ranges_[it - keys_.begin()];
+  }
+  const BlobObservation& operator[](size_t i) const { return blobs_[i]; }
+
+ private:
+  const std::vector<BlobObservation>& blobs_;
+  std::vector<std::pair<int64_t, int>> keys_;
+  std::vector<std::pair<size_t, size_t>> ranges_;
+};
+
+// One camera's full view of the wand in a frame.
+// One camera's full view of the wand in a frame: uv per marker (the
+// registration's view type, so both stages group the views once).
+using View = RegistrationView;
+
+// The full views of every frame, grouped by frame: cameras 0..m-1 that see
+// every marker; frames with no such view are left out.
+std::vector<std::pair<int64_t, std::vector<View>>> GroupFullViews(
+    const WandObservations& full_views, int m, int nm) {
+  std::vector<std::pair<int64_t, std::vector<View>>> frames;
+  const auto& obs = full_views.obs;
+  for (size_t i = 0; i < obs.size();) {
+    const int64_t f = obs[i].frame;
+    std::vector<View> views;
+    while (i < obs.size() && obs[i].frame == f) {
+      const int c = obs[i].camera;
+      View v{c, std::vector<Eigen::Vector2d>(nm)};
+      std::vector<char> seen(nm, 0);
+      while (i < obs.size() && obs[i].frame == f && obs[i].camera == c) {
+        if (obs[i].marker >= 0 && obs[i].marker < nm) {
+          v.uv[obs[i].marker] = obs[i].uv;
+          seen[obs[i].marker] = 1;
+        }
+        ++i;
+      }
+      if (c >= 0 && c < m && std::all_of(seen.begin(), seen.end(), [](char s) { return s != 0; }))
+        views.push_back(std::move(v));
+    }
+    if (!views.empty()) frames.emplace_back(f, std::move(views));
+  }
+  return frames;
+}
+
+// Fits a wand frame (point of A, unit direction) to triangulated markers.
+bool FitWand(const std::vector<Eigen::Vector3d>& X, const std::vector<double>& offsets,
+             WandFrame* frame) {
+  const int nm = static_cast<int>(X.size());
+  Eigen::Vector3d d = X[nm - 1] - X[0];
+  if (!(d.norm() > 0)) return false;
+  d.normalize();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  for (int k = 0; k < nm; ++k) p += X[k] - offsets[k] * d;
+  frame->point = p / nm;
+  frame->dir = d;
+  return true;
+}
+
+// Triangulates the markers of a frame from the given full views (linear, on
+// bearings, then Gauss-Newton); the wand length's error against its own
+// predicted standard deviation (from the two end markers' covariances at
+// `sigma` px) in *z (|error| / std), and the fitted frame.
+bool TriangulateWand(const BundleState& st, const std::vector<View>& views, double sigma,
+                     WandFrame* frame, double* length_error, double* length_std) {
+  const int nm = static_cast<int>(st.offsets.size());
+  std::vector<Eigen::Vector3d> X(nm);
+  std::vector<Eigen::Matrix3d> info(nm);
+  for (int k = 0; k < nm; ++k) {
+    std::vector<const Camera*> cams;
+    std::vector<Rigid3d> poses;
+    std::vector<Eigen::Vector2d> uv;
+    for (const View& v : views) {
+      cams.push_back(&st.cameras[v.camera]);
+      poses.push_back(st.cam_from_ref[v.camera]);
+      uv.push_back(v.uv[k]);
+    }
+    // Linear only for the first, loose pass; refined with its covariance for
+    // the chi-square gate.
+    if (!TriangulatePoint(cams, poses, uv, &X[k], sigma > 0 ? 2 : 0,
+                          sigma > 0 ? &info[k] : nullptr))
+      return false;
+  }
+  const double L = st.offsets.back();
+  const Eigen::Vector3d d = (X[nm - 1] - X[0]).normalized();
+  *length_error = (X[nm - 1] - X[0]).norm() - L;
+  *length_std = HUGE_VAL;
+  if (sigma > 0) {
+    Eigen::LDLT<Eigen::Matrix3d> a(info[0]), c(info[nm - 1]);
+    if (a.info() == Eigen::Success && c.info() == Eigen::Success) {
+      const double var = sigma * sigma * (d.dot(a.solve(d)) + d.dot(c.solve(d)));
+      if (std::isfinite(var) && var > 0) *length_std = std::sqrt(var);
+    }
+  }
+  if (!FitWand(X, st.offsets, frame)) return false;
+  // In front of every camera that sees it.
+  for (const View& v : views) {
+    for (int k = 0; k < nm; ++k) {
+      const Eigen::Vector3d marker = frame->point + st.offsets[k] * frame->dir;
+      if (!((st.cam_from_ref[v.camera] * marker).z() > 0)) return false;
+    }
+  }
+  return true;
+}
+
+// A frame's wand from its full views: accepted when the length is within
+// `length_tol` (fraction) or, with sigma > 0, within the chi-square gate of
+// its own predicted variance. With >= 3 views and a failed test, each view
+// is left out in turn (a camera with a wrong initial pose must not take the
+// frame with it); the best passing subset wins.
+bool InitFrame(const BundleState& st, const std::vector<View>& views, double length_tol,
+               double sigma, double chi2, WandFrame* frame) {
+  const double L = st.offsets.back();
+  auto passes = [&](double err, double sd) {
+    return std::abs(err) <= length_tol * L || (std::isfinite(sd) && err * err <= chi2 * sd * sd);
+  };
+  WandFrame f = *frame;  // keeps the frame's id
+  double err = 0, sd = 0;
+  if (TriangulateWand(st, views, sigma, &f, &err, &sd) && passes(err, sd)) {
+    *frame = f;
+    frame->active = true;
+    return true;
+  }
+  if (views.size() < 3) return false;
+  double best = HUGE_VAL;
+  bool found = false;
+  for (size_t skip = 0; skip < views.size(); ++skip) {
+    std::vector<View> sub;
+    for (size_t j = 0; j < views.size(); ++j)
+      if (j != skip) sub.push_back(views[j]);
+    if (!TriangulateWand(st, sub, sigma, &f, &err, &sd) || !passes(err, sd)) continue;
+    const double score = std::abs(err) / (std::isfinite(sd) ? sd : L);
+    if (score < best) {
+      best = score;
+      const int64_t id = frame->frame;
+      *frame = f;
+      frame->frame = id;
+      found = true;
+    }
+  }
+  if (found) frame->active = true;
+  return found;
+}
+
+// A wand frame seen whole by one camera only, placed from that view and the
+// blobs of the other cameras: every blob that triangulates with one of the
+// view's markers (within `gate` px in both) fixes that marker, and the
+// others lie on the view's rays at the wand's distances. Each candidate is
+// a hypothesis of which blob is which marker: its blobs are assigned to the
+// nearest projected markers, the wand fitted to the view and them
+// (frame_fit.h), and the hypothesis with the most blobs and the least error
+// wins, when its error passes a chi-square test at `sigma` and no other
+// labelling fits within 9 sigma^2 of it (a 2-marker wand seen partly by one
+// other camera, markers that project together: ambiguous, refused). The
+// winner's blobs are returned as partial observations in *labels.
+bool InitFrameOneView(const BundleState& st, const View& view,
+                      const std::vector<Eigen::Vector2d>* other_blobs, double gate, double sigma,
+                      WandFrame* frame, std::vector<BundleObservation>* labels) {
+  const int nm = static_cast<int>(st.offsets.size());
+  const int m = static_cast<int>(st.cameras.size());
+  const int c1 = view.camera;
+  const Rigid3d& P1 = st.cam_from_ref[c1];
+  const Eigen::Vector3d C1 = P1.Center();
+  std::vector<Eigen::Vector3d> ray(nm);
+  for (int k = 0; k < nm; ++k) {
+    const auto r = st.cameras[c1].CamFromImg(view.uv[k]);
+    if (!r) return false;
+    ray[k] = P1.rotation.conjugate() * r->normalized();
+  }
+  struct Candidate {
+    WandFrame f;
+  };
+  std::vector<Candidate> cands;
+  for (int c2 = 0; c2 < m; ++c2) {
+    if (c2 == c1 || !st.camera_active[c2]) continue;
+    for (const Eigen::Vector2d& b : other_blobs[c2]) {
+      for (int k = 0; k < nm; ++k) {
+        Eigen::Vector3d Xk;
+        const std::vector<const Camera*> cams = {&st.cameras[c1], &st.cameras[c2]};
+        const std::vector<Rigid3d> poses = {P1, st.cam_from_ref[c2]};
+        if (!TriangulatePoint(cams, poses, {view.uv[k], b}, &Xk, 3)) continue;
+        const auto p1 = Project(st.cameras[c1], P1, Xk);
+        const auto p2 = Project(st.cameras[c2], st.cam_from_ref[c2], Xk);
+        if (!p1 || !p2 || (*p1 - view.uv[k]).norm() > gate || (*p2 - b).norm() > gate) continue;
+        // The other markers on their rays at |offset_l - offset_k| from Xk:
+        // s^2 - 2 s r.(Xk - C1) + |Xk - C1|^2 - D^2 = 0, both roots.
+        std::vector<std::vector<Eigen::Vector3d>> options(nm);
+        for (int l = 0; l < nm; ++l) {
+          if (l == k) {
+            options[l] = {Xk};
+            continue;
+          }
+          const double D = std::abs(st.offsets[l] - st.offsets[k]);
+          const Eigen::Vector3d w = Xk - C1;
+          const double bq = ray[l].dot(w), cq = w.squaredNorm() - D * D;
+          const double disc = bq * bq - cq;
+          if (disc < 0) continue;
+          for (double sgn : {-1.0, 1.0}) {
+            const double sl = bq + sgn * std::sqrt(disc);
+            if (sl > 0) options[l].push_back(C1 + sl * ray[l]);
+          }
+        }
+        // Every combination of the roots (at most 4).
+        std::vector<int> idx(nm, 0);
+        for (;;) {
+          bool valid = true;
+          std::vector<Eigen::Vector3d> X(nm);
+          for (int l = 0; l < nm; ++l) {
+            if (options[l].empty()) {
+              valid = false;
+              break;
+            }
+            X[l] = options[l][idx[l]];
+          }
+          if (valid) {
+            WandFrame f;
+            if (FitWand(X, st.offsets, &f)) {
+              // Nearly collinear at the wand's spacing (3 markers): only a
+              // pre-filter of the hypotheses, which the fit and its
+              // chi-square test below judge. A far second view puts the
+              // triangulated marker centimetres off along the view's ray,
+              // and the wand built from it is that far from straight: a
+              // tight tolerance here (2 % of the length) refused 440 of the
+              // annex camera's 1700 frames on one seed.
+              double worst = 0;
+              for (int l = 0; l < nm; ++l)
+                worst = std::max(worst, (f.point + st.offsets[l] * f.dir - X[l]).norm());
+              if (worst < 0.25 * st.offsets.back()) cands.push_back({f});
+            }
+          }
+          int l = 0;
+          while (l < nm && ++idx[l] >= static_cast<int>(std::max<size_t>(1, options[l].size()))) {
+            idx[l] = 0;
+            ++l;
+          }
+          if (l == nm) break;
+        }
+      }
+    }
+  }
+  if (cands.empty()) return false;
+  // Each candidate: its blobs assigned (one per marker, the nearest within
+  // the gate), the wand fitted, assigned again at the fit, fitted again.
+  struct Hypothesis {
+    WandFrame f;
+    std::vector<BundleObservation> obs;  // the view's, then the assigned blobs
+    double cost = HUGE_VAL;
+    int assigned = 0;
+  };
+  auto assign = [&](const WandFrame& f, std::vector<BundleObservation>* obs) {
+    obs->clear();
+    for (int k = 0; k < nm; ++k) obs->push_back({0, c1, k, view.uv[k], false, true});
+    int n = 0;
+    for (int c = 0; c < m; ++c) {
+      if (c == c1 || !st.camera_active[c] || other_blobs[c].empty()) continue;
+      std::vector<int> owner(nm, -1);
+      std::vector<double> dist(nm, gate);
+      for (int k = 0; k < nm; ++k) {
+        const auto p = Project(st.cameras[c], st.cam_from_ref[c], f.point + st.offsets[k] * f.dir);
+        if (!p) continue;
+        for (size_t b = 0; b < other_blobs[c].size(); ++b) {
+          const double d = (other_blobs[c][b] - *p).norm();
+          if (d < dist[k]) {
+            dist[k] = d;
+            owner[k] = static_cast<int>(b);
+          }
+        }
+      }
+      for (int k = 0; k < nm; ++k) {
+        if (owner[k] < 0) continue;
+        bool taken = false;  // a blob nearer to another marker goes there
+        for (int l = 0; l < nm; ++l)
+          if (l != k && owner[l] == owner[k] && dist[l] <= dist[k]) taken = true;
+        if (taken) continue;
+        obs->push_back({0, c, k, other_blobs[c][owner[k]], true, true});
+        ++n;
+      }
+    }
+    return n;
+  };
+  // the same blobs as the same markers of the same cameras
+  auto same_labels = [](const std::vector<BundleObservation>& a,
+                        const std::vector<BundleObservation>& b) {
+    return a.size() == b.size() &&
+           std::equal(a.begin(), a.end(), b.begin(), [](const auto& x, const auto& y) {
+             return x.camera == y.camera && x.marker == y.marker && x.uv == y.uv;
+           });
+  };
+  std::vector<Hypothesis> hyps;
+  for (const Candidate& cand : cands) {
+    Hypothesis h;
+    h.f = cand.f;
+    if (assign(h.f, &h.obs) == 0) continue;
+    h.cost = FitFrame(st, h.obs, &h.f);
+    if (!std::isfinite(h.cost)) continue;
+    std::vector<BundleObservation> again;
+    h.assigned = assign(h.f, &again);
+    if (h.assigned == 0) continue;
+    if (!same_labels(again, h.obs)) {
+      h.obs = std::move(again);
+      h.cost = FitFrame(st, h.obs, &h.f);
+      if (!std::isfinite(h.cost)) continue;
+    }
+    hyps.push_back(std::move(h));
+  }
+  if (hyps.empty()) return false;
+  std::sort(hyps.begin(), hyps.end(), [](const Hypothesis& a, const Hypothesis& b) {
+    return a.assigned != b.assigned ? a.assigned > b.assigned : a.cost < b.cost;
+  });
+  const Hypothesis& best = hyps[0];
+  const int scalars = 2 * static_cast<int>(best.obs.size());
+  if (scalars <= 5) return false;  // no more scalars than the frame's parameters
+  // chi-square test of the fit (dof = scalars - 5; about the 0.999 quantile)
+  const double s2 = std::max(sigma, 0.05) * std::max(sigma, 0.05);
+  const double dof = scalars - 5;
+  if (best.cost > s2 * (dof + 4.4 * std::sqrt(2 * dof) + 6)) return false;
+  for (size_t i = 1; i < hyps.size(); ++i) {
+    const Hypothesis& o = hyps[i];
+    if (o.assigned < best.assigned) break;
+    if (!same_labels(o.obs, best.obs) && o.cost < best.cost + 9 * s2) return false;  // ambiguous
+  }
+  const int64_t id = frame->frame;
+  *frame = best.f;
+  frame->frame = id;
+  frame->active = true;
+  labels->assign(best.obs.begin() + nm, best.obs.end());
+  return true;
+}
+
+// An unpaired point from the observations of active cameras; false with
+// fewer than 2 or an error above `gate` px in one of them.
+bool InitPoint(BundleState* state, int f, const std::vector<int>& obs_of_point, double gate) {
+  const BundleState& st = *state;
+  std::vector<const Camera*> cams;
+  std::vector<Rigid3d> poses;
+  std::vector<Eigen::Vector2d> uv;
+  for (int i : obs_of_point) {
+    const BundleObservation& o = st.obs[i];
+    if (!st.camera_active[o.camera]) continue;
+    cams.push_back(&st.cameras[o.camera]);
+    poses.push_back(st.cam_from_ref[o.camera]);
+    uv.push_back(o.uv);
+  }
+  Eigen::Vector3d X;
+  if (cams.size() < 2 || !TriangulatePoint(cams, poses, uv, &X, 5)) return false;
+  for (size_t j = 0; j < cams.size(); ++j) {
+    const auto p = Project(*cams[j], poses[j], X);
+    if (!p || !((poses[j] * X).z() > 0) || (*p - uv[j]).norm() > gate) return false;
+  }
+  state->frames[f].point = X;
+  state->frames[f].active = true;
+  return true;
+}
+
+// 2-marker wand: the blob order of each view is arbitrary; swap the views'
+// labels to agree with the first view (the assignment with the smaller
+// two-view reprojection error).
+void ResolveTwoMarkerLabels(const BundleState& st, std::vector<View>* views) {
+  if (views->size() < 2) return;
+  const View& v0 = (*views)[0];
+  for (size_t j = 1; j < views->size(); ++j) {
+    View& vj = (*views)[j];
+    double cost[2] = {0, 0};
+    for (int swap = 0; swap < 2; ++swap) {
+      for (int k = 0; k < 2; ++k) {
+        const Eigen::Vector2d uvj = vj.uv[swap ? 1 - k : k];
+        Eigen::Vector3d X;
+        const std::vector<const Camera*> cams = {&st.cameras[v0.camera], &st.cameras[vj.camera]};
+        if (!TriangulatePoint(cams, {st.cam_from_ref[v0.camera], st.cam_from_ref[vj.camera]},
+                              {v0.uv[k], uvj}, &X, 0)) {
+          cost[swap] += 1e12;
+          continue;
+        }
+        const auto p0 = Project(*cams[0], st.cam_from_ref[v0.camera], X);
+        const auto pj = Project(*cams[1], st.cam_from_ref[vj.camera], X);
+        if (!p0 || !pj) {
+          cost[swap] += 1e12;
+          continue;
+        }
+        cost[swap] += (*p0 - v0.uv[k]).squaredNorm() + (*pj - uvj).squaredNorm();
+      }
+    }
+    if (cost[1] < cost[0]) std::swap(vj.uv[0], vj.uv[1]);
+  }
+}
+
+// Classifies every observation as inlier/outlier by its current 2-D error;
+// returns the per-coordinate sigma estimated from the inliers' median.
+double RejectOutliers(const CalibrateOptions& opt, BundleState* st) {
+  // residuals standardised by their leverage (standardized_residuals.h):
+  // the scale and the gate hold for points seen twice and wands seen 8 times
+  const std::vector<StandardizedResidual> z = StandardizeResiduals(*st);
+  const double sigma = RobustSigmaOf(z);
+  const double thr = std::max(opt.outlier_sigmas * sigma, opt.outlier_floor_px);
+  for (size_t i = 0; i < st->obs.size(); ++i) {
+    const BundleObservation& o = st->obs[i];
+    if (!st->camera_active[o.camera] || !st->frames[o.frame_index].active) continue;
+    st->obs[i].inlier = z[i].valid && z[i].d2 < thr * thr;
+  }
+  return sigma;
+}
+
+// A frame stays in the problem with inlier observations from >= 2 cameras
+// and more scalars than its 5 parameters; a camera with too few used
+// observations leaves (and may take frames with it: two rounds).
+void UpdateActivity(const CalibrateOptions& opt, BundleState* st) {
+  const int nm = static_cast<int>(st->offsets.size());
+  for (int round = 0; round < 2; ++round) {
+    std::vector<int> n_obs(st->frames.size(), 0);
+    std::vector<int> first_cam(st->frames.size(), -1);
+    std::vector<char> two_cams(st->frames.size(), 0);
+    for (const BundleObservation& o : st->obs) {
+      if (!o.inlier || !st->camera_active[o.camera]) continue;
+      const int f = o.frame_index;
+      ++n_obs[f];
+      if (first_cam[f] < 0)
+        first_cam[f] = o.camera;
+      else if (first_cam[f] != o.camera)
+        two_cams[f] = 1;
+    }
+    for (size_t f = 0; f < st->frames.size(); ++f) {
+      // more scalars than parameters: a wand frame 5, a point 3
+      const int need = st->frames[f].is_point ? 2 : nm + 1;
+      if (st->frames[f].active) st->frames[f].active = two_cams[f] && n_obs[f] >= need;
+    }
+    std::vector<int> per_cam(st->cameras.size(), 0);
+    for (const BundleObservation& o : st->obs)
+      if (st->Used(o)) ++per_cam[o.camera];
+    for (size_t c = 0; c < st->cameras.size(); ++c) {
+      if (static_cast<int>(c) == st->reference) continue;
+      if (st->camera_active[c] && per_cam[c] < opt.min_camera_observations)
+        st->camera_active[c] = 0;
+    }
+  }
+}
+
+// Labels the blobs of cameras without a full view in an active frame by
+// projecting the frame's markers: a blob within `gate` px of exactly one
+// projected marker, nothing else near, becomes an observation of it.
+int LabelPartialViews(const BlobIndex& blobs, const std::vector<std::vector<char>>& has_full,
+                      double gate, BundleState* st) {
+  const int nm = static_cast<int>(st->offsets.size());
+  const int m = static_cast<int>(st->cameras.size());
+  int added = 0;
+  // (frame, camera) pairs labelled before are left as they are
+  std::vector<std::vector<char>> done(st->frames.size());
+  for (const BundleObservation& o : st->obs) {
+    if (!o.partial) continue;
+    if (done[o.frame_index].empty()) done[o.frame_index].assign(m, 0);
+    done[o.frame_index][o.camera] = 1;
+  }
+  std::vector<BundleObservation> extra;
+  for (size_t f = 0; f < st->frames.size(); ++f) {
+    if (!st->frames[f].active || st->frames[f].is_point) continue;
+    for (int c = 0; c < m; ++c) {
+      if (!st->camera_active[c] || has_full[f][c]) continue;
+      if (!done[f].empty() && done[f][c]) continue;
+      const auto [b, e] = blobs.Find(st->frames[f].frame, c);
+      if (b == e) continue;
+      std::vector<Eigen::Vector2d> proj(nm);
+      std::vector<char> ok(nm, 0);
+      for (int k = 0; k < nm; ++k) {
+        const auto p = Project(st->cameras[c], st->cam_from_ref[c], st->Marker(f, k));
+        if (p && st->cameras[c].InImage(*p)) {
+          proj[k] = *p;
+          ok[k] = 1;
+        }
+      }
+      for (int k = 0; k < nm; ++k) {
+        if (!ok[k]) continue;
+        // Another marker projecting near: a merged blob would be ambiguous.
+        bool crowded = false;
+        for (int l = 0; l < nm; ++l)
+          if (l != k && ok[l] && (proj[l] - proj[k]).norm() < 3 * gate) crowded = true;
+        if (crowded) continue;
+        size_t best = e;
+        double d1 = 1e300, d2 = 1e300;
+        for (size_t i = b; i < e; ++i) {
+          const double d = (blobs[i].uv - proj[k]).norm();
+          if (d < d1) {
+            d2 = d1;
+            d1 = d;
+            best = i;
+          } else if (d < d2) {
+            d2 = d;
+          }
+        }
+        if (best == e || d1 >= gate || d2 < 2 * gate) continue;
+        BundleObservation o;
+        o.frame_index = static_cast<int>(f);
+        o.camera = c;
+        o.marker = k;
+        o.uv = blobs[best].uv;
+        o.partial = true;
+        extra.push_back(o);
+        ++added;
+      }
+    }
+  }
+  st->obs.insert(st->obs.end(), extra.begin(), extra.end());
+  return added;
+}
+
+// Cameras that the robust pass could not reconcile (typically a wrong
+// pairwise pose chained in): most of their observations came out as
+// outliers. They are re-initialised by resection, PnP RANSAC on the wand
+// markers that the other cameras determine; returns how many.
+int Resection(const CalibrateOptions& opt, double sigma, const std::vector<char>& reachable,
+              BundleState* st) {
+  const int m = static_cast<int>(st->cameras.size());
+  std::vector<int> n_all(m, 0), n_in(m, 0);
+  for (const BundleObservation& o : st->obs) {
+    if (o.partial || !st->frames[o.frame_index].active) continue;
+    ++n_all[o.camera];
+    if (o.inlier && st->camera_active[o.camera]) ++n_in[o.camera];
+  }
+  int fixed = 0;
+  for (int c = 0; c < m; ++c) {
+    if (st->PoseFixed(c) || !reachable[c] || n_all[c] < opt.min_camera_observations) continue;
+    if (n_in[c] >= 0.5 * n_all[c]) continue;
+    std::vector<Eigen::Vector3d> X;
+    std::vector<Eigen::Vector2d> uv;
+    std::vector<int> which;
+    for (size_t i = 0; i < st->obs.size(); ++i) {
+      const BundleObservation& o = st->obs[i];
+      if (o.camera != c || o.partial || !st->frames[o.frame_index].active) continue;
+      const auto ray = st->cameras[c].CamFromImg(o.uv);
+      if (!ray || !(ray->z() > 0.05)) continue;
+      X.push_back(st->Marker(o.frame_index, o.marker));
+      uv.push_back(o.uv);
+      which.push_back(static_cast<int>(i));
+    }
+    if (X.size() < 12) continue;
+    ResectionOptions ro;
+    ro.threshold_px = 4 * std::max(sigma, 0.5);
+    ro.max_trials = 500;
+    ro.min_inliers = opt.min_camera_observations;
+    Rigid3d pose;
+    if (!ResectCamera(st->cameras[c], X, uv, ro, &pose)) continue;
+    st->cam_from_ref[c] = pose;
+    st->camera_active[c] = 1;
+    for (int i : which) st->obs[i].inlier = true;
+    ++fixed;
+  }
+  return fixed;
+}
+
+// How a camera's initial pose was found through the vision graph.
+std::string InitDescription(const ShortestPaths& paths, int c) {
+  if (c == paths.reference) return "reference camera";
+  if (!paths.Reachable(c)) return "";
+  std::vector<int> chain;
+  for (int k = c; k >= 0; k = paths.parent[k]) chain.push_back(k);
+  std::string s = "vision graph: ";
+  for (size_t i = chain.size(); i-- > 0;) s += std::to_string(chain[i]) + (i ? "-" : "");
+  char buf[64];
+  std::snprintf(buf, sizeof buf, " (pairwise RMS sum %.3g px)", paths.distance[c]);
+  return s + buf;
+}
+
+// The registration's items: every frame's full views, every unpaired point.
+std::vector<RegistrationItem> RegistrationItems(const WandObservations& full_views,
+                                                const std::vector<UnpairedObservation>& points,
+                                                int m, int nm) {
+  std::vector<RegistrationItem> items;
+  for (auto& [f, views] : GroupFullViews(full_views, m, nm)) {
+    (void)f;
+    if (views.size() < 2) continue;
+    RegistrationItem item;
+    item.views = std::move(views);
+    items.push_back(std::move(item));
+  }
+  for (size_t i = 0; i < points.size();) {
+    RegistrationItem item;
+    item.is_point = true;
+    size_t j = i;
+    for (; j < points.size() && points[j].point == points[i].point; ++j)
+      item.views.push_back(RegistrationView{points[j].camera, {points[j].uv}});
+    if (item.views.size() >= 2) items.push_back(std::move(item));
+    i = j;
+  }
+  return items;
+}
+
+// Per-coordinate sigma of the residuals at the start (robust), for the
+// first robust pass's loss scale.
+double InitialSigma(const BundleState& st) {
+  return RobustSigmaOf(StandardizeResiduals(st));
+}
+
+// Cameras that have an initial pose (or none) but are out of the problem:
+// registered again by resection on what the active cameras triangulate
+// (registration.h); their observations become inliers again. Returns how
+// many came back.
+int RecoverCameras(const CalibrateOptions& opt, const WandObservations& full_views,
+                   const Dataset& ds, std::vector<std::optional<Rigid3d>>& initial, double sigma,
+                   BundleState* st, CalibrationResult* R) {
+  const int m = static_cast<int>(st->cameras.size());
+  if (st->NumActiveCameras() < 2) return 0;
+  std::vector<std::optional<Rigid3d>> poses(m);
+  bool any = false;
+  for (int c = 0; c < m; ++c) {
+    if (st->camera_active[c])
+      poses[c] = st->cam_from_ref[c];
+    else
+      any = true;
+  }
+  if (!any) return 0;
+  RegistrationOptions ro;
+  ro.pixel_sigma = std::max(sigma, 0.3);
+  ro.labels_ambiguous = full_views.labels_ambiguous;
+  ro.seed = opt.seed;
+  const RegistrationResult rr =
+      RegisterCameras(st->cameras, RegistrationItems(full_views, ds.points, m, ds.wand.markers),
+                      st->offsets, st->reference, poses, ro);
+  int n = 0;
+  for (int c = 0; c < m; ++c) {
+    if (st->camera_active[c] || !rr.cam_from_ref[c]) continue;
+    st->cam_from_ref[c] = *rr.cam_from_ref[c];
+    st->camera_active[c] = 1;
+    for (BundleObservation& o : st->obs)
+      if (o.camera == c) o.inlier = true;
+    R->cameras[c].init = (initial[c] ? "recovered: " : "") + rr.how[c];
+    initial[c] = rr.cam_from_ref[c];
+    ++n;
+  }
+  if (opt.verbose && n > 0)
+    std::fprintf(stderr, "calibrate: %d camera(s) registered again by resection\n", n);
+  return n;
+}
+
+// "; shares 4 whole-wand frames with cam3 and 2 with cam1: wave where cam2
+// and cam3 both see the wand (4 frames, need about 6)" for a camera left out.
+std::string Advice(const CalibrationResult& R, int c, int nm) {
+  const int m = R.num_cameras;
+  if (R.common_frames.rows() != m) return "";
+  std::vector<std::pair<int, int>> partners;  // (-frames, camera)
+  for (int o = 0; o < m; ++o)
+    if (o != c && R.common_frames(c, o) > 0) partners.emplace_back(-R.common_frames(c, o), o);
+  std::sort(partners.begin(), partners.end());
+  // a resection needs about 12 marker correspondences with the others
+  const int need = (12 + nm - 1) / nm;
+  const std::string name = "cam" + std::to_string(c);
+  if (partners.empty())
+    return "; it shares no whole-wand frame with another camera: wave where " + name +
+           " and a neighbour both see the whole wand (need about " + std::to_string(need) +
+           " frames)";
+  std::string s = "; shares";
+  for (size_t i = 0; i < partners.size() && i < 3; ++i)
+    s += (i ? (i + 1 == std::min<size_t>(3, partners.size()) ? " and " : ", ") : " ") +
+         std::to_string(-partners[i].first) + (i ? "" : " whole-wand frames") + " with cam" +
+         std::to_string(partners[i].second);
+  // The link to the calibrated cameras is what is missing.
+  int best = -1, n = 0;
+  for (int o = 0; o < m; ++o)
+    if (o != c && R.cameras[o].calibrated && (best < 0 || R.common_frames(c, o) > n)) {
+      best = o;
+      n = R.common_frames(c, o);
+    }
+  if (best < 0) {
+    best = partners[0].second;
+    n = -partners[0].first;
+  }
+  if (n == 0)
+    return s + ": wave where " + name +
+           " and a calibrated camera both see the whole wand (need "
+           "about " +
+           std::to_string(need) + " frames)";
+  s += ": wave where " + name + " and cam" + std::to_string(best) + " both see the wand (" +
+       std::to_string(n) + " frames, need about " + std::to_string(std::max(need, n + 1)) + ")";
+  return s;
+}
+
+// Observations whose marker does not project (behind its camera, e.g. a
+// view left out of a frame's triangulation) leave before a solve.
+void DropUnprojectable(BundleState* st) {
+  for (BundleObservation& o : st->obs)
+    if (st->Used(o) && !Predict(*st, o)) o.inlier = false;
+}
+
+bool SolveChecked(const BundleOptions& options, BundleState* st, BundleSummary* summary) {
+  DropUnprojectable(st);
+  return SolveBundle(options, st, summary);
+}
+
+BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma);
+bool SolveRobust(const CalibrateOptions& opt, double sigma, BundleState* st, BundleSummary* bs) {
+  return SolveChecked(RobustOptions(opt, sigma), st, bs);
+}
+
+BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma) {
+  BundleOptions b;
+  b.loss = opt.robust_loss;
+  b.loss_scale_px = std::max(opt.robust_scale_px, 2 * sigma);
+  b.max_iterations = opt.robust_max_iterations;
+  b.function_tolerance = b.gradient_tolerance = b.parameter_tolerance = opt.robust_tolerance;
+  b.num_threads = opt.num_threads;
+  b.sparse_schur = opt.sparse_schur;
+  b.use_ceres = opt.ceres_ba;
+  b.verbose = opt.verbose;
+  // Intrinsics that are only guesses are refined in the robust passes too:
+  // the inliers, the partial views and the frames' gates are then decided
+  // with the intrinsics the final pass will have.
+  b.refine_intrinsics = opt.refine_intrinsics;
+  b.prior_sigma_px = std::max(sigma, 0.05);
+  return b;
+}
+
+}  // namespace
+
+bool CalibrateFromPairs(const Dataset& ds, const WandObservations& full_views,
+                        const std::vector<PairCalibration>& pairs, const CalibrateOptions& opt,
+                        CalibrationResult* result, std::string* error) {
+  const int m = static_cast<int>(ds.cameras.size());
+  const int nm = ds.wand.markers;
+  CalibrationResult& R = *result;
+  const auto stages_before = R.stage_seconds;
+  const WandIdStats id_stats = R.wand_id_stats;
+  R = CalibrationResult();
+  R.stage_seconds = stages_before;
+  R.wand_id_stats = id_stats;
+  R.num_cameras = m;
+  R.reference_camera = opt.reference_camera;
+  R.cameras.resize(m);
+  for (int c = 0; c < m; ++c) R.cameras[c].camera = ds.cameras[c];
+  if (opt.reference_camera < 0 || opt.reference_camera >= m) {
+    if (error)
+      *error = "reference camera " + std::to_string(opt.reference_camera) + " is not in 0.." +
+               std::to_string(m - 1);
+    return false;
+  }
+  StageTimer timer(&R, opt);
+  int ref = opt.reference_camera;
+
+  // ---- 3. vision graph, Dijkstra, chained poses ----
+  const VisionGraph graph = BuildVisionGraph(m, pairs, opt.graph);
+  const ShortestPaths paths = Dijkstra(graph, ref);
+  const auto chained = ChainPoses(graph, paths);
+  R.components = ConnectedComponents(graph);
+  R.pairwise_rms = Eigen::MatrixXd::Constant(m, m, -1.0);
+  R.common_frames = graph.common_frames;
+  R.pair_why = graph.why_no_edge;
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b)
+      if (graph.HasEdge(a, b)) R.pairwise_rms(a, b) = graph.weight(a, b);
+  std::string components_text;
+  if (R.components.size() > 1) components_text = DescribeComponents(R.components);
+  for (int c = 0; c < m; ++c) {
+    R.cameras[c].dijkstra_parent = paths.parent[c];
+    R.cameras[c].dijkstra_distance = paths.Reachable(c) ? paths.distance[c] : -1;
+  }
+  std::vector<std::optional<Rigid3d>> initial = chained;
+  for (int c = 0; c < m; ++c) R.cameras[c].init = InitDescription(paths, c);
+  timer.Done("vision graph");
+
+  // ---- 3a. partial recalibration or refinement: the given poses ----
+  std::vector<char> held(m, 0);
+  if (opt.from) {
+    const CalibrationResult& F = *opt.from;
+    if (static_cast<int>(F.cameras.size()) != m) {
+      if (error)
+        *error = opt.from_name + " has " + std::to_string(F.cameras.size()) +
+                 " cameras, the dataset " + std::to_string(m);
+      return false;
+    }
+    std::vector<char> solve(m, 0);
+    for (int c : opt.recalibrate) {
+      if (c < 0 || c >= m) {
+        if (error)
+          *error =
+              "camera " + std::to_string(c) + " to re-solve is not in 0.." + std::to_string(m - 1);
+        return false;
+      }
+      solve[c] = 1;
+    }
+    const bool partial = !opt.recalibrate.empty();
+    // The gauge: the given reference camera unless it is re-solved, then
+    // the first held camera.
+    int g = F.reference_camera;
+    if (g < 0 || g >= m || !F.cameras[g].calibrated || solve[g]) {
+      g = -1;
+      for (int c = 0; c < m && g < 0; ++c)
+        if (F.cameras[c].calibrated && !solve[c]) g = c;
+    }
+    if (g < 0) {
+      if (error) *error = opt.from_name + ": no calibrated camera is left to hold the frame";
+      return false;
+    }
+    ref = g;
+    R.reference_camera = ref;
+    R.components.clear();  // no vision graph
+    components_text.clear();
+    const Rigid3d world_from_ref = F.cameras[ref].cam_from_world.Inverse();
+    for (int c = 0; c < m; ++c) {
+      initial[c].reset();
+      R.cameras[c].init.clear();
+      R.cameras[c].dijkstra_parent = -1;
+      if (!F.cameras[c].calibrated || solve[c]) continue;
+      initial[c] = F.cameras[c].cam_from_world * world_from_ref;
+      R.cameras[c].init = (partial ? "held at its pose in " : "from its pose in ") + opt.from_name;
+      held[c] = partial && c != ref;
+    }
+  }
+
+  // ---- 3b. cameras the graph does not reach: incremental registration ----
+  if (opt.register_incrementally &&
+      std::any_of(initial.begin(), initial.end(), [](const auto& p) { return !p.has_value(); })) {
+    RegistrationOptions ro;
+    ro.pixel_sigma = opt.assumed_sigma_px;
+    ro.labels_ambiguous = full_views.labels_ambiguous;
+    ro.seed = opt.seed;
+    // The reference camera alone in its component: the largest component of
+    // the graph is the start (its poses chained from its first camera), the
+    // reference is registered onto it like any other camera.
+    int start = ref;
+    {
+      size_t own = 0, largest = 0;
+      int largest_i = -1;
+      for (size_t k = 0; k < R.components.size(); ++k) {
+        const auto& comp = R.components[k];
+        if (std::find(comp.begin(), comp.end(), ref) != comp.end()) own = comp.size();
+        if (comp.size() > largest) {
+          largest = comp.size();
+          largest_i = static_cast<int>(k);
+        }
+      }
+      if (own < 2 && largest >= 2) {
+        start = R.components[largest_i][0];
+        const ShortestPaths p2 = Dijkstra(graph, start);
+        initial = ChainPoses(graph, p2);
+        for (int c = 0; c < m; ++c) R.cameras[c].init = InitDescription(p2, c);
+      }
+    }
+    RegistrationResult rr =
+        RegisterCameras(ds.cameras, RegistrationItems(full_views, ds.points, m, nm),
+                        ds.wand.Offsets(), start, initial, ro);
+    if (rr.why.empty() && start != ref) {
+      if (rr.cam_from_ref[ref]) {
+        // back into the reference camera's frame
+        const Rigid3d start_from_ref = rr.cam_from_ref[ref]->Inverse();
+        for (auto& p : rr.cam_from_ref)
+          if (p) p = *p * start_from_ref;
+        rr.reference = ref;
+      } else {
+        rr.reference = start;
+      }
+    }
+    if (rr.why.empty()) {
+      for (int c = 0; c < m; ++c) {
+        if (!rr.how[c].empty()) R.cameras[c].init = rr.how[c];
+        if (!rr.cam_from_ref[c]) R.cameras[c].init.clear();
+      }
+      initial = rr.cam_from_ref;
+      if (rr.reference != ref) {
+        if (opt.verbose)
+          std::fprintf(stderr,
+                       "calibrate: reference camera %d could not be registered; cam%d is the "
+                       "reference instead\n",
+                       ref, rr.reference);
+        ref = rr.reference;
+        R.reference_camera = ref;
+        R.cameras[ref].init = "reference camera (cam" + std::to_string(opt.reference_camera) +
+                              " could not be registered)";
+      }
+    } else if (opt.verbose) {
+      std::fprintf(stderr, "calibrate: incremental registration: %s\n", rr.why.c_str());
+    }
+    if (opt.verbose)
+      for (int c = 0; c < m; ++c)
+        std::fprintf(stderr, "calibrate: cam%d initial pose: %s\n", c,
+                     R.cameras[c].init.empty() ? "none" : R.cameras[c].init.c_str());
+    timer.Done("registration");
+  }
+
+  // ---- 4. the BA state: chained poses, triangulated wand frames ----
+  BundleState st;
+  st.cameras = ds.cameras;
+  st.reference = ref;
+  st.offsets = ds.wand.Offsets();
+  st.cam_from_ref.assign(m, Rigid3d());
+  st.camera_active.assign(m, 0);
+  st.camera_fixed = held;
+  for (int c = 0; c < m; ++c) {
+    if (initial[c]) {
+      st.cam_from_ref[c] = *initial[c];
+      st.camera_active[c] = 1;
+    }
+  }
+  // Full views of the cameras with a pose, grouped by frame; frames seen
+  // whole by one camera wait for the one-view placement.
+  std::vector<std::pair<int64_t, std::vector<View>>> frames;
+  for (auto& [f, views] : GroupFullViews(full_views, m, nm)) {
+    views.erase(std::remove_if(views.begin(), views.end(),
+                               [&](const View& v) { return !st.camera_active[v.camera]; }),
+                views.end());
+    if (!views.empty()) frames.emplace_back(f, std::move(views));
+  }
+  std::vector<char> frame_init(frames.size(), 0);
+  st.frames.resize(frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (full_views.labels_ambiguous && nm == 2) ResolveTwoMarkerLabels(st, &frames[i].second);
+    st.frames[i].frame = frames[i].first;
+    st.frames[i].active = false;
+  }
+  // The length tolerance widens when the chained poses are rough (a weak
+  // pairwise stage): the robust passes then clean up.
+  size_t n_multi = 0;
+  for (const auto& fr : frames) n_multi += fr.second.size() >= 2 ? 1 : 0;
+  for (double tol : {opt.init_length_tol, 3 * opt.init_length_tol, 6 * opt.init_length_tol}) {
+    size_t n_init = 0;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      if (!frame_init[i] && frames[i].second.size() >= 2)
+        frame_init[i] = InitFrame(st, frames[i].second, tol, 0.0, 0.0, &st.frames[i]);
+      st.frames[i].active = frame_init[i];
+      n_init += frame_init[i] ? 1 : 0;
+    }
+    if (opt.verbose)
+      std::fprintf(stderr,
+                   "calibrate: %zu of %zu frames seen whole by >= 2 cameras triangulated "
+                   "within %.0f %% of the wand length\n",
+                   n_init, n_multi, 100 * tol);
+    if (n_init >= std::min<size_t>(n_multi, std::max<size_t>(20, n_multi / 3))) break;
+  }
+  // Observations of the full views (of every frame: frames not yet
+  // initialised join after the first pass).
+  std::vector<std::vector<char>> has_full(frames.size(), std::vector<char>(m, 0));
+  const size_t num_wand_frames = frames.size();
+  for (size_t i = 0; i < frames.size(); ++i) {
+    for (const View& v : frames[i].second) {
+      has_full[i][v.camera] = 1;
+      for (int k = 0; k < nm; ++k) {
+        BundleObservation o;
+        o.frame_index = static_cast<int>(i);
+        o.camera = v.camera;
+        o.marker = k;
+        o.uv = v.uv[k];
+        st.obs.push_back(o);
+      }
+    }
+  }
+  // Unpaired points (points.csv): one 3-parameter block each, after the
+  // wand frames; observed as marker 0.
+  std::vector<std::vector<int>> point_obs;
+  for (size_t i = 0; i < ds.points.size();) {
+    size_t j = i;
+    while (j < ds.points.size() && ds.points[j].point == ds.points[i].point) ++j;
+    if (j - i >= 2) {
+      WandFrame pf;
+      pf.frame = ds.points[i].point;
+      pf.is_point = true;
+      pf.active = false;
+      st.frames.push_back(pf);
+      const int f = static_cast<int>(st.frames.size()) - 1;
+      point_obs.emplace_back();
+      for (size_t k = i; k < j; ++k) {
+        BundleObservation o;
+        o.frame_index = f;
+        o.camera = ds.points[k].camera;
+        o.marker = 0;
+        o.uv = ds.points[k].uv;
+        point_obs.back().push_back(static_cast<int>(st.obs.size()));
+        st.obs.push_back(o);
+      }
+    }
+    i = j;
+  }
+  auto init_points = [&](double gate) {
+    for (size_t p = 0; p < point_obs.size(); ++p) {
+      const int f = static_cast<int>(num_wand_frames + p);
+      if (!InitPoint(&st, f, point_obs[p], gate)) st.frames[f].active = false;
+    }
+  };
+  init_points(20 * opt.assumed_sigma_px);
+  timer.Done("triangulation");
+
+  // ---- 5-6. robust passes, outlier rejection, partial views ----
+  const BlobIndex blob_index(ds.blobs);
+  // The robust loss's scale from the data: the residuals at the start.
+  double sigma = InitialSigma(st);
+  // Frames not in the problem (held out of the first pass, failed before, or
+  // seen by a camera registered since), triangulated with the current poses,
+  // gated by their own predicted length uncertainty; frames seen whole by
+  // one camera placed from it and the others' blobs; points again.
+  auto reinit_frames = [&](const std::vector<char>& held) {
+    const double gate = std::max(opt.partial_gate_px, opt.partial_gate_sigmas * sigma);
+    std::vector<std::vector<Eigen::Vector2d>> others(m);
+    std::vector<char> has_partial(st.frames.size(), 0);
+    for (const BundleObservation& o : st.obs)
+      if (o.partial) has_partial[o.frame_index] = 1;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      if (frame_init[i] && !held[i] && st.frames[i].active) continue;
+      std::vector<View> views;
+      for (const View& v : frames[i].second)
+        if (st.camera_active[v.camera]) views.push_back(v);
+      if (views.size() >= 2) {
+        if (full_views.labels_ambiguous && nm == 2) {
+          // the observations follow the labels resolved with the current poses
+          ResolveTwoMarkerLabels(st, &views);
+          for (BundleObservation& o : st.obs) {
+            if (o.frame_index != static_cast<int>(i) || o.partial) continue;
+            for (const View& v : views)
+              if (v.camera == o.camera) o.uv = v.uv[o.marker];
+          }
+        }
+        frame_init[i] = InitFrame(st, views, opt.init_length_tol, std::max(sigma, 0.05),
+                                  opt.length_chi2, &st.frames[i]);
+      } else if (views.size() == 1 && opt.use_partial) {
+        for (int c = 0; c < m; ++c) {
+          others[c].clear();
+          if (c == views[0].camera) continue;
+          const auto [b, e] = blob_index.Find(frames[i].first, c);
+          for (size_t k = b; k < e; ++k) others[c].push_back(blob_index[k].uv);
+        }
+        std::vector<BundleObservation> labels;
+        frame_init[i] =
+            InitFrameOneView(st, views[0], others.data(), gate, sigma, &st.frames[i], &labels);
+        if (frame_init[i]) {
+          // the blobs the hypothesis test labelled, unless labelled before
+          for (BundleObservation& o : labels) {
+            o.frame_index = static_cast<int>(i);
+            if (!has_partial[i]) st.obs.push_back(o);
+          }
+        }
+      } else {
+        frame_init[i] = 0;
+      }
+      st.frames[i].active = frame_init[i];
+    }
+    init_points(std::max(3.0 * opt.outlier_sigmas * sigma, 3 * opt.outlier_floor_px));
+    // the blobs of cameras that see these frames in part
+    if (opt.use_partial) {
+      const int added = LabelPartialViews(blob_index, has_full, gate, &st);
+      if (opt.verbose)
+        std::fprintf(stderr, "calibrate: %d partial observations labelled (gate %.2f px)\n", added,
+                     gate);
+    }
+  };
+  for (int pass = 0; pass < std::max(1, opt.robust_passes); ++pass) {
+    UpdateActivity(opt, &st);
+    if (st.NumActiveFrames() == 0) break;
+    // The first pass only needs good poses (for the outlier test and the
+    // partial views): it runs on an evenly spread subset of the frames; the
+    // others are triangulated again afterwards with the refined poses.
+    std::vector<char> held(st.frames.size(), 0);
+    if (pass == 0 && opt.robust_max_frames > 0 && st.NumActiveFrames() > opt.robust_max_frames) {
+      const int n = st.NumActiveFrames();
+      int k = 0;
+      for (size_t i = 0; i < st.frames.size(); ++i) {
+        if (!st.frames[i].active) continue;
+        // keep frame k when floor(k * max / n) increases
+        const bool keep = (static_cast<int64_t>(k + 1) * opt.robust_max_frames / n) !=
+                          (static_cast<int64_t>(k) * opt.robust_max_frames / n);
+        if (!keep) {
+          held[i] = 1;
+          st.frames[i].active = false;
+        }
+        ++k;
+      }
+    }
+    BundleSummary bs;
+    if (!SolveRobust(opt, sigma, &st, &bs)) {
+      R.why = bs.why;
+      break;
+    }
+    if (opt.verbose)
+      std::fprintf(stderr, "calibrate: robust pass %d: %s\n", pass + 1, bs.report.c_str());
+    sigma = RejectOutliers(opt, &st);
+    if (pass == 0) reinit_frames(held);
+    sigma = RejectOutliers(opt, &st);
+    char name[32];
+    std::snprintf(name, sizeof(name), "robust BA pass %d", pass + 1);
+    timer.Done(name);
+  }
+  // Cameras the robust pass could not reconcile: resection, one more pass.
+  if (st.NumActiveFrames() > 0) {
+    std::vector<char> reachable(m, 0);
+    for (int c = 0; c < m; ++c) reachable[c] = initial[c].has_value();
+    const int fixed = Resection(opt, sigma, reachable, &st);
+    if (fixed > 0) {
+      if (opt.verbose)
+        std::fprintf(stderr, "calibrate: %d camera(s) re-initialised by resection\n", fixed);
+      UpdateActivity(opt, &st);
+      BundleSummary bs;
+      if (SolveRobust(opt, sigma, &st, &bs)) sigma = RejectOutliers(opt, &st);
+      timer.Done("resection");
+    }
+  }
+  UpdateActivity(opt, &st);
+  // Cameras with a pose that still left the problem (too few observations
+  // survived): registered again on what the others triangulate, one pass.
+  if (opt.register_incrementally && st.NumActiveFrames() > 0) {
+    if (RecoverCameras(opt, full_views, ds, initial, sigma, &st, &R) > 0) {
+      reinit_frames(std::vector<char>(frames.size(), 0));
+      sigma = RejectOutliers(opt, &st);
+      UpdateActivity(opt, &st);
+      BundleSummary bs;
+      if (SolveRobust(opt, sigma, &st, &bs)) sigma = RejectOutliers(opt, &st);
+      UpdateActivity(opt, &st);
+      timer.Done("recovery");
+    }
+  }
+
+  // ---- 6-7. the final pass: squared loss on the inliers ----
+  bool final_ok = false;
+  if (st.NumActiveFrames() > 0 && st.NumActiveCameras() >= 2) {
+    BundleOptions fo;
+    fo.loss = LossKind::kSquared;
+    fo.refine_intrinsics = opt.refine_intrinsics;
+    fo.prior_sigma_px = std::max(sigma, 0.05);
+    fo.max_iterations = opt.final_max_iterations;
+    fo.function_tolerance = fo.gradient_tolerance = fo.parameter_tolerance = opt.final_tolerance;
+    fo.num_threads = opt.num_threads;
+    fo.sparse_schur = opt.sparse_schur;
+    fo.use_ceres = opt.ceres_ba;
+    fo.verbose = opt.verbose;
+    BundleSummary bs;
+    final_ok = SolveChecked(fo, &st, &bs);
+    // Outliers once more at the solution; when the inlier set changes the
+    // final pass runs again on the new set.
+    if (final_ok) {
+      std::vector<char> before(st.obs.size());
+      for (size_t i = 0; i < st.obs.size(); ++i) before[i] = st.obs[i].inlier;
+      RejectOutliers(opt, &st);
+      bool changed = false;
+      for (size_t i = 0; i < st.obs.size() && !changed; ++i)
+        changed = before[i] != static_cast<char>(st.obs[i].inlier);
+      if (changed) {
+        UpdateActivity(opt, &st);
+        final_ok = SolveChecked(fo, &st, &bs);
+      }
+    }
+    if (!final_ok) R.why = bs.why;
+    if (opt.verbose) std::fprintf(stderr, "calibrate: final pass: %s\n", bs.report.c_str());
+  }
+  timer.Done("final BA");
+
+  // ---- 9a. covariance ----
+  CameraCovariance cov;
+  bool have_cov = false;
+  if (final_ok && opt.compute_covariance) {
+    std::string why;
+    have_cov = ComputeCameraCovariance(st, opt.refine_intrinsics, -1.0, &cov, &why);
+    if (!have_cov && opt.verbose) std::fprintf(stderr, "calibrate: %s\n", why.c_str());
+    if (have_cov) R.sigma_px = std::sqrt(cov.sigma2);
+  }
+  timer.Done("covariance");
+
+  // ---- per-camera status ----
+  const ReprojectionStats rs = ComputeReprojection(st);
+  for (int c = 0; c < m; ++c) {
+    CameraCalibration& cc = R.cameras[c];
+    cc.camera = st.cameras[c];
+    cc.observations = rs.count[c];
+    cc.partial_observations = rs.partial[c];
+    cc.rms_px = rs.per_camera[c];
+    if (!initial[c]) {
+      cc.reason =
+          "not connected to the reference camera " + std::to_string(ref) + " in the vision graph";
+      if (!components_text.empty()) cc.reason += " (components " + components_text + ")";
+      if (opt.register_incrementally) cc.reason += ", and not registered by resection";
+    } else if (!final_ok) {
+      cc.reason = R.why.empty() ? "bundle adjustment failed" : R.why;
+      if (st.NumActiveCameras() < 2) cc.reason = "no other camera is connected to it";
+    } else if (!st.camera_active[c]) {
+      cc.reason = "too few observations (" + std::to_string(rs.count[c]) + ", need " +
+                  std::to_string(opt.min_camera_observations) + ")";
+    } else {
+      cc.calibrated = true;
+    }
+  }
+  // What to do about each camera left out: whom it shares whole-wand frames
+  // with, and where to wave.
+  for (int c = 0; c < m; ++c)
+    if (!R.cameras[c].calibrated) R.cameras[c].reason += Advice(R, c, nm);
+  // Reasons for cameras with no full-wand frames at all are more telling.
+  {
+    std::vector<int> full_frames(m, 0);
+    for (const MarkerObservation& o : full_views.obs)
+      if (o.marker == 0 && o.camera >= 0 && o.camera < m) ++full_frames[o.camera];
+    for (int c = 0; c < m; ++c) {
+      if (!R.cameras[c].calibrated && c != ref && full_frames[c] == 0)
+        R.cameras[c].reason += "; the whole wand was never identified in it";
+    }
+  }
+  timer.Done("status");
+
+  // ---- 8. world frame ----
+  std::vector<char> calibrated(m, 0);
+  for (int c = 0; c < m; ++c) calibrated[c] = R.cameras[c].calibrated;
+  R.ref_from_world = Rigid3d();
+  R.world_frame = "reference_camera";
+  std::vector<MarkerObservation> tri_obs;
+  if (final_ok && ds.has_triangle) tri_obs = IdentifyTriangle(ds, opt.wand_id, nullptr);
+  if (opt.from) {
+    // kept: the given calibration's world frame, through the gauge camera
+    R.ref_from_world = opt.from->cameras[ref].cam_from_world;
+    R.world_frame = opt.from->world_frame;
+  } else if (final_ok && ds.has_triangle) {
+    const WorldFrameResult wf =
+        SolveWorldFrame(st.cameras, st.cam_from_ref, calibrated, tri_obs, ds.triangle);
+    if (wf.ok) {
+      R.ref_from_world = wf.ref_from_world;
+      R.world_frame = "triangle";
+      R.triangle_rms_px = wf.rms_px;
+    } else if (opt.verbose) {
+      std::fprintf(stderr, "calibrate: world frame: %s; using the reference camera's\n",
+                   wf.why.c_str());
+    }
+  }
+  for (int c = 0; c < m; ++c) R.cameras[c].cam_from_world = st.cam_from_ref[c] * R.ref_from_world;
+  timer.Done("world frame");
+
+  // ---- 9b. metrics ----
+  R.reprojection_rms = rs.rms;
+  R.reprojection_rms_coord = rs.rms / std::sqrt(2.0);
+  R.wand_length_rms = WandLengthRms(st, ds.wand.Length(), &R.wand_length_frames);
+  if (R.world_frame == "triangle" && !tri_obs.empty()) {
+    std::vector<Rigid3d> cfw(m);
+    for (int c = 0; c < m; ++c) cfw[c] = R.cameras[c].cam_from_world;
+    R.triangle_errors = TriangleErrors(st.cameras, cfw, calibrated, tri_obs, ds.triangle);
+    R.triangle_names = ds.triangle.names;
+  }
+  if (have_cov) {
+    const Eigen::Matrix3d Rw = R.ref_from_world.R().transpose();  // world_from_ref rotation
+    for (int c = 0; c < m; ++c) {
+      const Eigen::Matrix3d C = Rw * cov.center_cov[c] * Rw.transpose();
+      R.cameras[c].position_std = C.diagonal().cwiseMax(0).cwiseSqrt();
+    }
+  }
+  R.num_wand_frames = st.NumActiveFrames();
+  R.num_points = st.NumActivePoints();
+  R.num_observations = rs.total;
+  for (int c = 0; c < m; ++c) R.num_partial_observations += rs.partial[c];
+  R.num_residuals = 2 * rs.total;
+  int free_poses = 0;
+  for (int c = 0; c < m; ++c) free_poses += st.camera_active[c] && !st.PoseFixed(c) ? 1 : 0;
+  R.num_parameters = 6 * free_poses + 5 * st.NumActiveFrames() + 3 * st.NumActivePoints();
+  if (opt.refine_intrinsics) {
+    for (int c = 0; c < m; ++c)
+      if (st.camera_active[c])
+        R.num_parameters +=
+            NumFreeIntrinsics(opt.refine_intrinsics, static_cast<int>(st.cameras[c].params.size()));
+  }
+  // Outliers: observations of used frames and cameras left out.
+  {
+    std::vector<std::pair<int64_t, int>> out;
+    for (const BundleObservation& o : st.obs) {
+      if (o.inlier || o.partial || st.frames[o.frame_index].is_point) continue;
+      if (!st.camera_active[o.camera]) continue;
+      out.emplace_back(st.frames[o.frame_index].frame, o.camera);
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    R.outliers = std::move(out);
+  }
+  timer.Done("metrics");
+
+  R.state = std::move(st);
+  JudgeCalibration(ds, pairs, &R);
+  st = std::move(R.state);
+
+  int n_cal = 0;
+  for (const auto& c : R.cameras) n_cal += c.calibrated ? 1 : 0;
+  R.all_calibrated = n_cal == m;
+  R.usable = final_ok && n_cal >= 2;
+  if (!R.usable && R.why.empty()) {
+    R.why = n_cal < 2 ? "fewer than 2 cameras calibrated" : "bundle adjustment failed";
+    if (!components_text.empty()) R.why += "; vision graph components " + components_text;
+  }
+  R.state = std::move(st);
+  return true;
+}
+
+bool Calibrate(const Dataset& ds, const CalibrateOptions& opt, CalibrationResult* result,
+               std::string* error) {
+  *result = CalibrationResult();
+  StageTimer timer(result, opt);
+  // ---- 1. wand identification ----
+  const WandObservations views = IdentifyWand(ds, opt.wand_id, &result->wand_id_stats);
+  if (opt.verbose)
+    std::fprintf(stderr, "calibrate: %lld of %lld camera-frames with the whole wand identified\n",
+                 static_cast<long long>(result->wand_id_stats.identified),
+                 static_cast<long long>(result->wand_id_stats.camera_frames));
+  timer.Done("wand identification");
+  // ---- 2. pairwise calibration ----
+  std::vector<PairCalibration> pairs;
+  if (opt.from) {
+    // the given poses start the bundle adjustment: no pairwise stage
+    return CalibrateFromPairs(ds, views, pairs, opt, result, error);
+  }
+  if (!opt.fallback_pairwise) {
+    PairwiseOptions pw;
+    pw.min_common_frames = opt.pair_min_common_frames;
+    pw.seed = opt.seed;
+    pw.num_threads = opt.num_threads;
+    // A long pairwise stage says how far it is every 2 s once the run is over
+    // 2 s, with the time left at its pace so far.
+    Clock::time_point last_line{};
+    if (timer.progress())
+      pw.on_pair_done = [&timer, &last_line](int done, int total) {
+        const auto now = Clock::now();
+        if (done >= total || timer.RunSeconds() < 2.0 || now - last_line < std::chrono::seconds(2))
+          return;
+        last_line = now;
+        const double s = timer.StageSeconds();
+        std::fprintf(stderr, "calibrate: pairwise %d of %d pairs (%.1f s, about %.0f s left)\n",
+                     done, total, s, s / done * (total - done));
+      };
+    pairs = CalibrateAllPairs(ds.cameras, views, ds.wand, pw);
+  }
+  {
+    // The minimal stage of pair_init.h for every pair the full stage did not
+    // calibrate (or for all of them when it is absent or not wanted).
+    PairInitOptions po;
+    po.min_common_frames = opt.pair_min_common_frames;
+    po.seed = opt.seed;
+    // (Pairs the partner limit skipped are not failures: not retried.)
+    for (const PairCalibration& p : pairs)
+      if (!p.ok && !IsSkippedPair(p))
+        po.only.emplace_back(std::min(p.cam_a, p.cam_b), std::max(p.cam_a, p.cam_b));
+    if (pairs.empty() || !po.only.empty()) {
+      const std::vector<PairCalibration> extra = InitialPairs(ds, views, po);
+      if (pairs.empty()) {
+        pairs = extra;
+      } else {
+        for (const PairCalibration& e : extra) {
+          if (!e.ok) continue;
+          for (PairCalibration& p : pairs)
+            if (!p.ok && std::min(p.cam_a, p.cam_b) == e.cam_a &&
+                std::max(p.cam_a, p.cam_b) == e.cam_b)
+              p = e;
+        }
+      }
+    }
+  }
+  if (opt.verbose) {
+    for (const PairCalibration& p : pairs)
+      std::fprintf(stderr, "calibrate: pair %d-%d: %s, %d common frames, %d used, rms %.3f px %s\n",
+                   p.cam_a, p.cam_b, p.ok ? "ok" : "failed", p.num_common_frames, p.num_used_frames,
+                   p.rms_px, p.why.c_str());
+  }
+  timer.Done("pairwise");
+  return CalibrateFromPairs(ds, views, pairs, opt, result, error);
+}
+
+}  // namespace vsn
