@@ -27,9 +27,22 @@ if [ -n "${VSN_TEST_FILTER:-}" ]; then
 fi
 [ ${#progs[@]} -gt 0 ] || { echo "run_tests: no tests found in $OBJ"; exit 1; }
 
+test_name() { echo "$1" | sed 's|^.*/tests/||; s|^tests/||; s|/|_|g'; }
+
+# Longest first (the durations of an earlier run, tests/durations.txt, written
+# from $LOGS/durations.txt): with two at a time, a long program started last
+# would run alone at the end. Programs not listed there (new ones) go first.
+DURATIONS=${VSN_TEST_DURATIONS:-tests/durations.txt}
+if [ -f "$DURATIONS" ]; then
+  mapfile -t progs < <(for p in "${progs[@]}"; do
+    secs=$(awk -v n="$(test_name "$p")" '$2 == n { print $1; exit }' "$DURATIONS")
+    printf '%s %s\n' "${secs:-100000}" "$p"
+  done | sort -s -k1,1nr | cut -d' ' -f2-)
+fi
+
 run_one() {
   local prog=$1 name log start rc secs
-  name=$(echo "$prog" | sed 's|^.*/tests/||; s|^tests/||; s|/|_|g')
+  name=$(test_name "$prog")
   log="$LOGS/$name.log"
   start=$(date +%s.%N)
   if [[ "$prog" == *.sh ]]; then
@@ -57,10 +70,12 @@ for p in "${progs[@]}"; do
 done
 
 passed=0 failed=0 bad_progs=()
+: >"$LOGS/durations.txt"
 for p in "${progs[@]}"; do
-  name=$(echo "$p" | sed 's|^.*/tests/||; s|^tests/||; s|/|_|g')
+  name=$(test_name "$p")
   log="$LOGS/$name.log"
   read -r rc secs <"$log.rc"
+  printf '%.0f %s\n' "$secs" "$name" >>"$LOGS/durations.txt"
   # cmocka: "[  PASSED  ] N test(s)." / "[  FAILED  ] N test(s), listed below:"
   np=$(grep -aE '^\[  PASSED  \] [0-9]+ test' "$log" | awk '{s+=$4} END {print s+0}')
   nf=$(grep -aE '^\[  FAILED  \] [0-9]+ test' "$log" | awk '{s+=$4} END {print s+0}')
