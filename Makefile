@@ -4,8 +4,9 @@
 #   make test         installs deps, builds with ASan+UBSan, runs every test
 #   make demo         installs deps, simulates the paper8 scene and calibrates it
 #   make bench        benchmarks; figures as JSON under build/bench/
+#   make man          man pages (help2man) into build/man/man1/
 #   make edge CROSS=aarch64-linux-gnu-   cross-builds the edge for ARM boards
-#   make lint | format | install [PREFIX=/usr/local DESTDIR=]
+#   make lint | format | install [PREFIX=/usr/local DESTDIR=] (binaries, man pages)
 #
 # Build modes (MODE=release|asan|debug): objects under build/<mode>/; the
 # release binaries go to build/bin/, the others to build/<mode>/bin/.
@@ -161,7 +162,7 @@ include tests/module.mk
 
 # ---- top-level targets -------------------------------------------------------
 .DEFAULT_GOAL := all
-.PHONY: all deps test test-build demo bench lint format install clean edge fuzz fuzzers soak
+.PHONY: all deps test test-build demo bench man lint format install clean edge fuzz fuzzers soak
 
 all: $(BINARIES) $(PY_GEN_STAMP)
 
@@ -169,11 +170,13 @@ deps:
 	@bash tools/deps.sh
 
 # The README's test command: deps, an ASan+UBSan build of everything, the
-# fuzzers (run on their corpora by a test), the release binaries, every test.
+# fuzzers (run on their corpora by a test), the release binaries and their man
+# pages, every test.
 test: deps
 	@$(MAKE) --no-print-directory MODE=asan test-build
 	@$(MAKE) --no-print-directory MODE=fuzz fuzzers
 	@$(MAKE) --no-print-directory MODE=release all
+	@$(MAKE) --no-print-directory MODE=release man
 	@bash tools/run_tests.sh $(BUILD)/asan
 
 # The README's demo: the paper8 scene simulated, calibrated, compared with the truth.

@@ -24,6 +24,7 @@ HOST_PKGS=(
   iproute2 procps
   chromium
   python3-venv python3-yaml
+  help2man man-db
 )
 CROSS_PKGS=(
   gcc-aarch64-linux-gnu qemu-user-static libc6-dev-arm64-cross
