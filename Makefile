@@ -3,7 +3,7 @@
 #   make              release binaries into build/bin/ (vsn-edge, vsncal, vsnsim)
 #   make test         installs deps, builds with ASan+UBSan, runs every test
 #   make demo         installs deps, simulates the paper8 scene and calibrates it
-#   make bench        benchmarks; figures as JSON under build/bench/
+#   make bench        benchmarks; JSON under build/bench/, the table docs/results.md
 #   make man          man pages (help2man) into build/man/man1/
 #   make edge CROSS=aarch64-linux-gnu-   cross-builds the edge for ARM boards
 #   make lint | format | install [PREFIX=/usr/local DESTDIR=] (binaries, man pages)

@@ -18,11 +18,15 @@ endif
 # Benchmarks register themselves in tools/bench/*.mk (BENCHES += ...).
 -include $(wildcard tools/bench/*.mk)
 
+# `make bench` ends by writing docs/results.md from this run's JSON (rows of
+# benchmarks that did not run say so); VSN_BENCH_FILTER=regex runs a subset.
 bench:
 	@$(MAKE) --no-print-directory MODE=release all $(BENCHES)
 	@mkdir -p $(BUILD)/bench
 	@printf "%s\n" $(BENCHES) > $(BUILD)/release/bench.list
-	@bash tools/run_bench.sh $(BUILD)
+	@status=0; bash tools/run_bench.sh $(BUILD) || status=$$?; \
+	  python3 tools/bench/results_table.py $(BUILD)/bench docs/results.md || status=1; \
+	  exit $$status
 
 # The version string (Makefile: VERSION_H).
 $(OBJ)/tools/vsnsim/main.cc.o: $(VERSION_H)
