@@ -2,9 +2,7 @@
 # README.md and docs/*.md: every relative link resolves (file, and #anchor to
 # a heading of that file), and every repository path they name in backticks
 # (`host/...`, `edge/...`, `proto/...`, `tests/...`, `tools/...`, `docs/...`)
-# exists. Paths under host/lib/ are matched by file name anywhere under
-# host/lib/ (the library is being cut into folders by layer, so
-# `host/lib/pairwise.h` and `host/lib/calib/pairwise.h` both name it). A name
+# exists (host/lib/ by its layer folder: `host/lib/calib/pairwise.h`). A name
 # without its extension (a test binary, `tests/host/test_track`) matches its
 # source; {a,b} is expanded; names with <, *, NNNN or ... are patterns, skipped.
 # A negative control checks that a broken link and a missing path are found.
@@ -26,18 +24,12 @@ def anchors(path):
         m = None if code else re.match(r'#+ (.*)', line)
         if m: out.add(slug(m.group(1)))
     return out
-libnames = set()
-for d, _, fs in os.walk(os.path.join(root, 'host', 'lib')):
-    libnames.update(fs)
 def expand(p):
     m = re.search(r'\{([^{}]*)\}', p)
     if not m: return [p]
     return [q for alt in m.group(1).split(',') for q in expand(p[:m.start()] + alt + p[m.end():])]
 def path_exists(p):
     p = p.rstrip('/.,:;')
-    if p.startswith('host/lib/'):
-        return os.path.basename(p) in libnames or any(
-            os.path.basename(p) + e in libnames for e in ('.h', '.cc'))
     full = os.path.join(root, p)
     return any(os.path.exists(full + e) for e in ('', '.c', '.cc', '.sh', '.h'))
 problems = 0
@@ -76,9 +68,9 @@ fi
 
 # Negative control: a copy with a broken link, a wrong anchor and a missing path.
 mkdir -p "$T/docs"
-printf '# A\n\n## Real heading\n\n[ok](#real-heading) [bad](missing.md) [anchor](#no-such)\n`tests/host/test_no_such_thing.cc` `host/lib/no_such.h` `host/lib/calib/pairwise.h`\n' >"$T/docs/a.md"
+printf '# A\n\n## Real heading\n\n[ok](#real-heading) [bad](missing.md) [anchor](#no-such)\n`tests/host/test_no_such_thing.cc` `host/lib/no_such.h` `host/lib/pairwise.h` `host/lib/calib/pairwise.h`\n' >"$T/docs/a.md"
 out=$(checker "$ROOT" "$T/docs/a.md" 2>&1)
 n=$(printf '%s\n' "$out" | grep -c .)
-check "negative control: 4 problems found (got $n)" test "$n" -eq 4
+check "negative control: 5 problems found (got $n)" test "$n" -eq 5
 
 exit $fail

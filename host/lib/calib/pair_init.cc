@@ -7,7 +7,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
-#include "host/lib/optim/bundle.h"
+#include "host/lib/geometry/triangulation.h"
 
 namespace vsn {
 

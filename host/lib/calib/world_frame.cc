@@ -7,7 +7,7 @@
 
 #include <Eigen/Dense>
 
-#include "host/lib/optim/bundle.h"
+#include "host/lib/geometry/triangulation.h"
 #include "host/lib/estimators/cost_functions.h"
 
 namespace vsn {

@@ -39,6 +39,7 @@
 
 #include "host/lib/camera/camera.h"
 #include "host/lib/geometry/geometry.h"
+#include "host/lib/geometry/triangulation.h"
 
 namespace ceres {
 class Problem;
@@ -174,8 +175,6 @@ bool SolveBundle(const BundleOptions& options, BundleState* state, BundleSummary
 
 // Predicted pixel of an observation's marker; nullopt when behind the camera.
 std::optional<Eigen::Vector2d> Predict(const BundleState& state, const BundleObservation& o);
-std::optional<Eigen::Vector2d> Project(const Camera& camera, const Rigid3d& cam_from_x,
-                                       const Eigen::Vector3d& x);
 
 // Covariance of the camera centres from the Gauss-Newton Hessian JᵀJ at the
 // state over the used observations, marginalising the wand frames (and the
@@ -193,16 +192,5 @@ struct CameraCovariance {
 // marginalised too).
 bool ComputeCameraCovariance(const BundleState& state, unsigned refine_intrinsics, double sigma2,
                              CameraCovariance* cov, std::string* error);
-
-// Linear multi-view triangulation from bearings (minimises the summed squared
-// distances to the rays), refined by Gauss-Newton on the reprojection error.
-// Cameras are given as cam_from_x poses; the result is in x. False when fewer
-// than 2 rays or a degenerate geometry.
-// `information`, when given: JᵀJ of the reprojection error at the result
-// (px⁻² m²... i.e. the point's covariance is sigma² information⁻¹).
-bool TriangulatePoint(const std::vector<const Camera*>& cameras,
-                      const std::vector<Rigid3d>& cam_from_x,
-                      const std::vector<Eigen::Vector2d>& uv, Eigen::Vector3d* x,
-                      int gauss_newton_iterations = 5, Eigen::Matrix3d* information = nullptr);
 
 }  // namespace vsn
