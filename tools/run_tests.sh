@@ -31,12 +31,13 @@ test_name() { echo "$1" | sed 's|^.*/tests/||; s|^tests/||; s|/|_|g'; }
 
 # Longest first (the durations of an earlier run, tests/durations.txt, written
 # from $LOGS/durations.txt): with two at a time, a long program started last
-# would run alone at the end. Programs not listed there (new ones) go first.
+# would run alone at the end. Programs not listed there (new ones) count as
+# 60 s.
 DURATIONS=${VSN_TEST_DURATIONS:-tests/durations.txt}
 if [ -f "$DURATIONS" ]; then
   mapfile -t progs < <(for p in "${progs[@]}"; do
     secs=$(awk -v n="$(test_name "$p")" '$2 == n { print $1; exit }' "$DURATIONS")
-    printf '%s %s\n' "${secs:-100000}" "$p"
+    printf '%s %s\n' "${secs:-60}" "$p"
   done | sort -s -k1,1nr | cut -d' ' -f2-)
 fi
 
