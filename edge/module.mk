@@ -31,5 +31,5 @@ INSTALL_EXTRA += $(EDGE_UNIT_INSTALL)
 install-edge-unit:
 	$(EDGE_UNIT_INSTALL)
 
-# The version string (Makefile: VERSION_H).
-$(OBJ)/edge/main.c.o: $(VERSION_H)
+# The version string (Makefile: VERSION_H); only version.c includes it.
+$(OBJ)/edge/version.c.o: $(VERSION_H)

@@ -1,6 +1,7 @@
 /* vsn-edge's main loop on a V4L2 camera (the fake driver of fake_v4l2.h,
- * linked with -Wl,--wrap=...): edge/main.c is compiled into this test with
- * its main() renamed, and run with --device on a scripted stream that has a
+ * linked with -Wl,--wrap=...): the command line parsed by options_parse()
+ * and run by edge_run() (edge/run.h), as main.c does, with --device on a
+ * scripted stream that has a
  * sequence gap and then an unplug (ENODEV, two failed re-opens, recovery).
  * The LCM log it writes must show every frame with the driver's sequence
  * numbers and monotonic timestamps, the drop flagged in the next message,
@@ -19,11 +20,24 @@
 
 #include "tests/edge/fake_v4l2.h"
 
-#define main vsn_edge_main
-#include "edge/main.c"
-#undef main
-
+#include "edge/options.h"
+#include "edge/run.h"
 #include "proto/vsn_check.h"
+#include "vsn_blob_list_t.h"
+#include "vsn_edge_status_t.h"
+
+/* main.c's steps: the exit code of `vsn-edge argv...`. */
+static int vsn_edge_main(int argc, char **argv) {
+  options_t o;
+  char err[512];
+  int rc = options_parse(argc, argv, &o, stdout, err, sizeof(err));
+  if (rc == OPTIONS_DONE) return 0;
+  if (rc < 0) {
+    fprintf(stderr, "vsn-edge: %s\n", err);
+    return 2;
+  }
+  return edge_run(&o);
+}
 
 static void test_stream_gap_unplug_recovery(void **state) {
   (void)state;

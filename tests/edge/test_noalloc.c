@@ -3,7 +3,9 @@
  * calls made from the edge library's objects, and counted. Start-up may
  * allocate; detecting, reading a file frame, and publishing a frame (LCM
  * encode into the preallocated buffer + CSV row) must not. (Calls that liblcm
- * makes inside lcm_publish are the provider's, not counted here.) */
+ * makes inside lcm_publish are the provider's, not counted here.) The whole
+ * run, edge_run() (edge/run.h), must allocate the same for 2 frames as for
+ * 8: everything before the first frame. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -18,7 +20,9 @@
 #include "edge/blobs.h"
 #include "edge/filesrc.h"
 #include "edge/pgm.h"
+#include "edge/options.h"
 #include "edge/publish.h"
+#include "edge/run.h"
 
 static long n_alloc;
 void *__real_malloc(size_t n);
@@ -96,9 +100,53 @@ static void test_frame_path_does_not_allocate(void **state) {
   assert_int_equal(system(cmd), 0);
 }
 
+/* The allocations of one `vsn-edge --images dir ... --frames n` run. */
+static long run_allocs(const char *dir, const char *csv, const char *frames) {
+  char *argv[] = {"vsn-edge",     (char *)"--images",  (char *)dir, "--threshold", "40",
+                  "--lcm-url",    "memq://",           "--csv",     (char *)csv,   "--frames",
+                  (char *)frames, "--status-interval", "0.01",      "--quiet",     NULL};
+  options_t o;
+  char err[256];
+  assert_int_equal(options_parse(14, argv, &o, stdout, err, sizeof(err)), OPTIONS_RUN);
+  long before = n_alloc;
+  assert_int_equal(edge_run(&o), 0);
+  return n_alloc - before;
+}
+
+static void test_run_allocates_before_the_first_frame(void **state) {
+  (void)state;
+  char dir[] = "/tmp/vsn_noalloc_run_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  static uint8_t img[W * H];
+  for (int f = 0; f < N; f++) {
+    memset(img, 8, sizeof(img));
+    for (int y = 0; y < 3; y++)
+      for (int x = 0; x < 3; x++) img[(40 + y) * W + 20 + x + 7 * f] = 200;
+    char p[256];
+    snprintf(p, sizeof(p), "%s/f%02d.pgm", dir, f);
+    assert_int_equal(pgm_write_8bit(p, img, W, H, W), 0);
+  }
+  char csv[256];
+  snprintf(csv, sizeof(csv), "%s/out.csv", dir);
+  const long a2 = run_allocs(dir, csv, "2");
+  const long a8 = run_allocs(dir, csv, "8");
+  assert_true(a2 > 0); /* the counter sees edge_run's start-up */
+  assert_int_equal(a8, a2);
+  FILE *f = fopen(csv, "r");
+  assert_non_null(f);
+  int lines = 0, c;
+  while ((c = fgetc(f)) != EOF) lines += c == '\n';
+  fclose(f);
+  assert_int_equal(lines, 1 + N); /* header + one blob per frame */
+  char cmd[300];
+  snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
+  assert_int_equal(system(cmd), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_frame_path_does_not_allocate),
+      cmocka_unit_test(test_run_allocates_before_the_first_frame),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
