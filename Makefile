@@ -19,6 +19,21 @@ ifeq ($(filter -j%,$(MAKEFLAGS)),)
 endif
 CROSS ?=
 
+# The build dependencies, checked once (sub-makes inherit VSN_DEPS_OK): a
+# missing one stops here with one line saying what to install. deps, clean,
+# format, and the goals that run deps first (test, demo, soak, fuzz) need none.
+VSN_NODEPS_GOALS := deps clean format test demo soak fuzz
+ifneq ($(VSN_DEPS_OK)$(filter-out $(VSN_NODEPS_GOALS),$(or $(MAKECMDGOALS),all)),)
+ifndef VSN_DEPS_OK
+  VSN_MISSING := $(shell sh tools/check_deps.sh \
+    $(if $(CROSS),cross,$(if $(filter-out edge,$(or $(MAKECMDGOALS),all)),all,edge)))
+  ifneq ($(VSN_MISSING),)
+    $(error missing: $(VSN_MISSING) — run 'make deps' (Debian 12))
+  endif
+  export VSN_DEPS_OK := 1
+endif
+endif
+
 ifneq ($(CROSS),)
   CROSS_ARCH := $(patsubst %-linux-gnu-,%,$(CROSS))
   OBJ := $(BUILD)/$(CROSS_ARCH)-$(MODE)
