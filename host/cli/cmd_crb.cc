@@ -1,9 +1,11 @@
 // vsncal crb: the Cramér-Rao bound of the camera centres of a simulated
 // dataset (host/lib/crb.h), from its truth folder.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "host/cli/command.h"
 #include "host/lib/args.h"
@@ -45,6 +47,29 @@ void Usage(FILE* out) {
 }
 
 // `--unsynchronized`: the continuous-time problem's bound (unsync.h UnsyncCrb).
+// The per-camera bounds on the centres (mm, in the reference camera's frame)
+// and their RMS over the non-reference cameras; with offset_std_s (seconds)
+// also each camera's time-offset bound, in seconds and in periods.
+void PrintCentreTable(const std::vector<Eigen::Matrix3d>& cov_ref,
+                      const std::vector<double>* offset_std_s = nullptr, double period_s = 0) {
+  std::printf("%-6s %10s %10s %10s %12s", "camera", "std x mm", "std y mm", "std z mm",
+              "3-D rms mm");
+  if (offset_std_s) std::printf(" %14s %10s", "offset std s", "periods");
+  std::printf("\n");
+  double sum = 0;
+  for (size_t c = 0; c < cov_ref.size(); ++c) {
+    const Eigen::Vector3d s = cov_ref[c].diagonal().cwiseMax(0).cwiseSqrt() * 1e3;
+    const double rms = std::sqrt(std::max(0.0, cov_ref[c].trace()));
+    sum += rms * rms;
+    std::printf("cam%-3zu %10.4f %10.4f %10.4f %12.4f", c, s.x(), s.y(), s.z(), rms * 1e3);
+    if (offset_std_s)
+      std::printf(" %14.3e %10.4f", (*offset_std_s)[c], (*offset_std_s)[c] / period_s);
+    std::printf("\n");
+  }
+  std::printf("RMS over non-reference cameras: %.4f mm (in the reference camera's frame)\n",
+              std::sqrt(sum / std::max<size_t>(1, cov_ref.size() - 1)) * 1e3);
+}
+
 int UnsynchronizedCrb(const std::string& dir, double sigma, int ref, bool time_rates) {
   Dataset ds, twin;
   TruthFolder truth;
@@ -86,13 +111,10 @@ int UnsynchronizedCrb(const std::string& dir, double sigma, int ref, bool time_r
     std::fprintf(stderr, "vsncal crb: --unsynchronized: %s\n", err.c_str());
     return 1;
   }
-  double sum = 0, smallest = 1e300;
-  std::vector<double> rms(ds.cameras.size(), 0);
-  for (size_t c = 0; c < rms.size(); ++c) {
-    rms[c] = std::sqrt(std::max(0.0, rep.centre_cov_ref[c].trace()));
-    sum += rms[c] * rms[c];
-    if (static_cast<int>(c) != ref) smallest = std::min(smallest, rms[c]);
-  }
+  double smallest = 1e300;
+  for (size_t c = 0; c < rep.centre_cov_ref.size(); ++c)
+    if (static_cast<int>(c) != ref)
+      smallest = std::min(smallest, std::sqrt(std::max(0.0, rep.centre_cov_ref[c].trace())));
   // The linearisation point must be the truth: a centre off by more than a
   // tenth of the smallest bound would make the bound another problem's.
   if (gap > 0.1 * smallest) {
@@ -107,15 +129,7 @@ int UnsynchronizedCrb(const std::string& dir, double sigma, int ref, bool time_r
       "%d spline control points, %d observations%s; noise-free solution %.2g mm from the truth\n",
       sigma, ref, rep.period_s, rep.num_nodes, rep.num_observations,
       time_rates ? ", rates free" : "", gap * 1e3);
-  std::printf("%-6s %10s %10s %10s %12s %14s %10s\n", "camera", "std x mm", "std y mm", "std z mm",
-              "3-D rms mm", "offset std s", "periods");
-  for (size_t c = 0; c < rms.size(); ++c) {
-    const Eigen::Vector3d s = rep.centre_cov_ref[c].diagonal().cwiseMax(0).cwiseSqrt() * 1e3;
-    std::printf("cam%-3zu %10.4f %10.4f %10.4f %12.4f %14.3e %10.4f\n", c, s.x(), s.y(), s.z(),
-                rms[c] * 1e3, rep.offset_std_s[c], rep.offset_std_s[c] / rep.period_s);
-  }
-  std::printf("RMS over non-reference cameras: %.4f mm (in the reference camera's frame)\n",
-              std::sqrt(sum / std::max<size_t>(1, rms.size() - 1)) * 1e3);
+  PrintCentreTable(rep.centre_cov_ref, &rep.offset_std_s, rep.period_s);
   return 0;
 }
 
@@ -223,17 +237,7 @@ int RunCrb(int argc, char** argv) {
                     : free.center ? (free.focal ? ", focal and center free" : ", center free")
                                   : ", focal free")
                  : "");
-  std::printf("%-6s %10s %10s %10s %12s\n", "camera", "std x mm", "std y mm", "std z mm",
-              "3-D rms mm");
-  double sum = 0;
-  for (size_t c = 0; c < crb.center_cov_ref.size(); ++c) {
-    const Eigen::Vector3d s = crb.center_cov_ref[c].diagonal().cwiseMax(0).cwiseSqrt() * 1e3;
-    std::printf("cam%-3zu %10.4f %10.4f %10.4f %12.4f\n", c, s.x(), s.y(), s.z(),
-                crb.center_rms[c] * 1e3);
-    sum += crb.center_rms[c] * crb.center_rms[c];
-  }
-  std::printf("RMS over non-reference cameras: %.4f mm (in the reference camera's frame)\n",
-              std::sqrt(sum / std::max<size_t>(1, crb.center_cov_ref.size() - 1)) * 1e3);
+  PrintCentreTable(crb.center_cov_ref);
   if (free.Any()) {
     // Each free intrinsic parameter: its true value and its bound.
     static const char* const kNames[2][9] = {

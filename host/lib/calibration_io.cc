@@ -220,7 +220,7 @@ bool ReadCalibration(const std::string& path, CalibrationResult* result, std::st
     return false;
   }
   std::string text;
-  if (!ReadWholeFile(path, &text, error)) return false;
+  if (!ReadStorageFile(path, &text, error)) return false;
   return ParseCalibration(text, path, result, error, verdict);
 }
 
@@ -234,9 +234,8 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
   CalibrationResult r;
   std::string file_verdict;
   try {
-    cv::FileStorage fs(
-        text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail("cannot open as OpenCV FileStorage YAML");
+    cv::FileStorage fs;
+    if (!OpenStorageText(text, path, &fs, error)) return false;
     const cv::FileNode root = fs.root();
     if (!root.isMap()) return fail("not a map of keys");
     if (!ReadInt(fs["num_cameras"], &r.num_cameras))
@@ -391,7 +390,8 @@ bool ParseCalibration(const std::string& text, const std::string& path, Calibrat
       for (const auto& e : tn)
         if (e.isString()) r.triangle_names.push_back(static_cast<std::string>(e));
   } catch (const std::exception& e) {
-    return fail(std::string("malformed YAML: ") + e.what());
+    if (error) *error = StorageError(e, path);
+    return false;
   }
   int n_cal = 0;
   for (const auto& c : r.cameras) n_cal += c.calibrated ? 1 : 0;

@@ -100,7 +100,7 @@ bool ReadCameraFile(const std::string& path, Camera* camera, std::string* error)
     return false;
   }
   std::string text;
-  if (!ReadWholeFile(path, &text, error)) return false;
+  if (!ReadStorageFile(path, &text, error)) return false;
   return ParseCameraYaml(text, path, camera, error);
 }
 
@@ -112,9 +112,8 @@ bool ParseCameraYaml(const std::string& text, const std::string& path, Camera* c
   };
   if (text.empty()) return fail("empty file");
   try {
-    cv::FileStorage fs(
-        text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail("cannot open as OpenCV FileStorage YAML");
+    cv::FileStorage fs;
+    if (!OpenStorageText(text, path, &fs, error)) return false;
     const cv::FileNode w = fs["image_width"], h = fs["image_height"];
     if (!w.isInt() || !h.isInt()) return fail("image_width and image_height must be integers");
     const cv::FileNode dm = fs["distortion_model"];
@@ -142,7 +141,8 @@ bool ParseCameraYaml(const std::string& text, const std::string& path, Camera* c
       return fail(why);
     return true;
   } catch (const std::exception& e) {
-    return fail(std::string("malformed YAML: ") + e.what());
+    if (error) *error = StorageError(e, path);
+    return false;
   }
 }
 

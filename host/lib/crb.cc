@@ -67,15 +67,9 @@ bool ReadTruthFolder(const std::string& dir, bool with_wand, TruthFolder* truth,
                      std::string* error) {
   TruthFolder t;
   const std::string cam_path = dir + "/cameras.yaml";
-  if (!FileExists(cam_path)) {
-    if (error) *error = cam_path + ": no such file";
-    return false;
-  }
+  cv::FileStorage fs;
+  if (!OpenStorageFile(cam_path, &fs, error)) return false;
   try {
-    std::string text;
-    if (!ReadWholeFile(cam_path, &text, error)) return false;
-    cv::FileStorage fs(
-        text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     const cv::FileNode nc = fs["num_cameras"];
     const int m = nc.isInt() ? static_cast<int>(nc) : 0;
     if (m <= 0 || m > 4096) {
@@ -104,7 +98,7 @@ bool ReadTruthFolder(const std::string& dir, bool with_wand, TruthFolder* truth,
       t.cam_from_world.emplace_back(Re, te);
     }
   } catch (const std::exception& e) {
-    if (error) *error = cam_path + ": malformed YAML: " + e.what();
+    if (error) *error = StorageError(e, cam_path);
     return false;
   }
   if (FileExists(dir + "/cameras/cam0.yaml") &&

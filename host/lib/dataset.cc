@@ -269,7 +269,7 @@ bool ReadWandFile(const std::string& path, WandSpec* wand, std::string* error) {
     return false;
   }
   std::string text;
-  if (!ReadWholeFile(path, &text, error)) return false;
+  if (!ReadStorageFile(path, &text, error)) return false;
   return ParseWandYaml(text, path, wand, error);
 }
 
@@ -281,9 +281,8 @@ bool ParseWandYaml(const std::string& text, const std::string& path, WandSpec* w
   };
   if (text.empty()) return fail("empty file");
   try {
-    cv::FileStorage fs(
-        text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail("cannot open as OpenCV FileStorage YAML");
+    cv::FileStorage fs;
+    if (!OpenStorageText(text, path, &fs, error)) return false;
     WandSpec w;
     if (!fs["markers"].empty() && !fs["markers"].isInt()) return fail("markers must be 2 or 3");
     w.markers = fs["markers"].empty() ? 3 : static_cast<int>(fs["markers"]);
@@ -296,7 +295,8 @@ bool ParseWandYaml(const std::string& text, const std::string& path, WandSpec* w
     *wand = w;
     return true;
   } catch (const std::exception& e) {
-    return fail(std::string("malformed YAML: ") + e.what());
+    if (error) *error = StorageError(e, path);
+    return false;
   }
 }
 
@@ -314,10 +314,9 @@ bool ReadTriangleFile(const std::string& path, TriangleSpec* triangle, std::stri
     if (error) *error = path + ": " + why;
     return false;
   };
-  if (!FileExists(path)) return fail("no such file");
+  cv::FileStorage fs;
+  if (!OpenStorageFile(path, &fs, error)) return false;
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ);
-    if (!fs.isOpened()) return fail("cannot open as OpenCV FileStorage YAML");
     cv::Mat m;
     std::string why;
     if (!ReadSmallMatrix(fs["markers"], 4, 3, &m, &why) || m.rows != 4 || m.cols != 3)
@@ -362,7 +361,8 @@ bool ReadTriangleFile(const std::string& path, TriangleSpec* triangle, std::stri
     *triangle = t;
     return true;
   } catch (const std::exception& e) {
-    return fail(std::string("malformed YAML: ") + e.what());
+    if (error) *error = StorageError(e, path);
+    return false;
   }
 }
 

@@ -201,15 +201,10 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
     if (error) *error = path + ": " + what;
     return false;
   };
-  std::string text;
-  if (!FileExists(path)) return fail("no such file");
-  if (!ReadWholeFile(path, &text, error)) return false;
-  if (text.empty()) return fail("empty file");
+  cv::FileStorage fs;
+  if (!OpenStorageFile(path, &fs, error)) return false;
   ReportCalibration c;
   try {
-    cv::FileStorage fs(
-        text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail("cannot open as OpenCV FileStorage YAML");
     if (!NodeInt(fs["num_cameras"], &c.num_cameras))
       return fail("missing num_cameras (is this a calibration.yaml?)");
     if (c.num_cameras < 1 || c.num_cameras > 4096)
@@ -361,7 +356,8 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
     }
     ReadExtraSummary(fs, &c);
   } catch (const cv::Exception& e) {
-    return fail(std::string("malformed YAML: ") + e.what());
+    if (error) *error = StorageError(e, path);
+    return false;
   }
   *calib = std::move(c);
   return true;
@@ -374,41 +370,51 @@ void ReadTruthForReport(const std::string& truth_dir, int num_cameras, ReportTru
   *truth = ReportTruth();
   const std::string cams = truth_dir + "/cameras.yaml";
   if (FileExists(cams)) {
-    try {
-      cv::FileStorage fs(cams, cv::FileStorage::READ);
-      std::vector<Rigid3d> poses;
-      for (int i = 0; i < num_cameras; ++i) {
-        Rigid3d p;
-        const cv::FileNode n = fs[CamName(i)];
-        if (n.empty() || !NodePose(n, &p)) break;
-        poses.push_back(p);
+    cv::FileStorage fs;
+    std::string why;
+    if (!OpenStorageFile(cams, &fs, &why)) {
+      notes->push_back(why + "; no error against truth");
+    } else {
+      try {
+        std::vector<Rigid3d> poses;
+        for (int i = 0; i < num_cameras; ++i) {
+          Rigid3d p;
+          const cv::FileNode n = fs[CamName(i)];
+          if (n.empty() || !NodePose(n, &p)) break;
+          poses.push_back(p);
+        }
+        if (static_cast<int>(poses.size()) == num_cameras) {
+          truth->has_cameras = true;
+          truth->cam_from_world = poses;
+        } else {
+          notes->push_back(cams + ": fewer true poses than cameras; no error against truth");
+        }
+      } catch (const std::exception& e) {
+        notes->push_back(StorageError(e, cams) + "; no error against truth");
       }
-      if (static_cast<int>(poses.size()) == num_cameras) {
-        truth->has_cameras = true;
-        truth->cam_from_world = poses;
-      } else {
-        notes->push_back(cams + ": fewer true poses than cameras; no error against truth");
-      }
-    } catch (const cv::Exception&) {
-      notes->push_back(cams + ": unreadable; no error against truth");
     }
   }
   const std::string scene = truth_dir + "/scene.yaml";
   if (FileExists(scene)) {
-    try {
-      cv::FileStorage fs(scene, cv::FileStorage::READ);
-      const cv::FileNode occ = fs["occluders"];
-      if (!occ.empty() && occ.isSeq()) {
-        for (const auto& b : occ) {
-          std::vector<double> lo, hi;
-          if (NodeNumbers(b["min"], &lo) && NodeNumbers(b["max"], &hi) && lo.size() == 3 &&
-              hi.size() == 3)
-            truth->occluders.push_back(
-                {Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2])});
+    cv::FileStorage fs;
+    std::string why;
+    if (!OpenStorageFile(scene, &fs, &why)) {
+      notes->push_back(why + "; occluders not drawn");
+    } else {
+      try {
+        const cv::FileNode occ = fs["occluders"];
+        if (!occ.empty() && occ.isSeq()) {
+          for (const auto& b : occ) {
+            std::vector<double> lo, hi;
+            if (NodeNumbers(b["min"], &lo) && NodeNumbers(b["max"], &hi) && lo.size() == 3 &&
+                hi.size() == 3)
+              truth->occluders.push_back(
+                  {Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2])});
+          }
         }
+      } catch (const std::exception& e) {
+        notes->push_back(StorageError(e, scene) + "; occluders not drawn");
       }
-    } catch (const cv::Exception&) {
-      notes->push_back(scene + ": unreadable; occluders not drawn");
     }
   }
 }

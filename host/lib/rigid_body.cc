@@ -235,15 +235,10 @@ bool ReadRigidBody(const std::string& path, RigidBody* body, std::string* error)
     if (error) *error = path + ": " + why;
     return false;
   };
-  if (!FileExists(path)) return fail("no such file");
-  std::string text;
-  if (!ReadWholeFile(path, &text, error)) return false;
-  if (text.empty()) return fail("empty file");
+  cv::FileStorage fs;
+  if (!OpenStorageFile(path, &fs, error)) return false;
   RigidBody b;
   try {
-    cv::FileStorage fs(
-        text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail("cannot open as OpenCV FileStorage YAML");
     if (!fs.root().isMap()) return fail("not a map of keys");
     const cv::FileNode name = fs["name"];
     if (!name.isString() || name.string().empty()) return fail("name: missing or not a string");
@@ -267,9 +262,8 @@ bool ReadRigidBody(const std::string& path, RigidBody* body, std::string* error)
     if (ReadNumber(fs["swap_error_mm"], &v)) b.swap_error_mm = v;
     if (ReadNumber(fs["swap_error_deg"], &v)) b.swap_error_deg = v;
   } catch (const std::exception& e) {
-    std::string what = e.what();
-    std::replace(what.begin(), what.end(), '\n', ' ');
-    return fail("malformed YAML: " + what);
+    if (error) *error = StorageError(e, path);
+    return false;
   }
   *body = std::move(b);
   return true;

@@ -1,10 +1,12 @@
 // Scene files (YAML or JSON through cv::FileStorage). Format: README
 // "## vsnsim (simulator)".
+#include <climits>
 #include <cmath>
 
 #include <opencv2/core.hpp>
 
 #include "host/lib/io_util.h"
+#include "host/lib/yaml_util.h"
 #include "tools/vsnsim/sim.h"
 
 namespace vsn {
@@ -41,10 +43,11 @@ struct Reader {
     if (n.empty() || n.isNone()) return required ? Fail(key, "missing") : true;
     std::vector<double> out;
     if (n.isMap()) {
+      // The bounded reader: rows x cols must match the values the file holds.
       cv::Mat m;
-      n >> m;
-      if (m.empty()) return Fail(key, "must be a sequence of numbers or an !!opencv-matrix");
-      m.convertTo(m, CV_64F);
+      std::string why;
+      if (!ReadSmallMatrix(n, INT_MAX, INT_MAX, &m, &why))
+        return Fail(key, "must be a sequence of numbers or an !!opencv-matrix (" + why + ")");
       for (int r = 0; r < m.rows; ++r)
         for (int c = 0; c < m.cols; ++c) out.push_back(m.at<double>(r, c));
     } else if (n.isSeq()) {
@@ -138,16 +141,9 @@ bool ReadCamera(const Reader& rd, const cv::FileNode& n, int index, SimCamera* o
 
 bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
   Reader rd{path, error};
-  if (!FileExists(path)) {
-    if (error) *error = path + ": no such file";
-    return false;
-  }
+  cv::FileStorage fs;
+  if (!OpenStorageFile(path, &fs, error)) return false;
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ);
-    if (!fs.isOpened()) {
-      if (error) *error = path + ": cannot open as YAML or JSON (OpenCV FileStorage)";
-      return false;
-    }
     Scene s;
     s.name = fs["name"].isString() ? static_cast<std::string>(fs["name"]) : path;
     double seed = 1;
@@ -270,8 +266,8 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
     }
     *scene = std::move(s);
     return true;
-  } catch (const cv::Exception& e) {
-    if (error) *error = path + ": malformed scene file: " + e.msg;
+  } catch (const std::exception& e) {
+    if (error) *error = StorageError(e, path);
     return false;
   }
 }
