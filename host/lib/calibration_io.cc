@@ -14,20 +14,6 @@ namespace vsn {
 
 namespace {
 
-cv::Mat ToMat(const Eigen::MatrixXd& m) {
-  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
-  for (int r = 0; r < m.rows(); ++r)
-    for (int c = 0; c < m.cols(); ++c) out.at<double>(r, c) = m(r, c);
-  return out;
-}
-
-cv::Mat ToMatI(const Eigen::MatrixXi& m) {
-  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_32S);
-  for (int r = 0; r < m.rows(); ++r)
-    for (int c = 0; c < m.cols(); ++c) out.at<int>(r, c) = m(r, c);
-  return out;
-}
-
 // A matrix of exactly rows x cols (a negative bound: at most -bound) through
 // the bounded reader: a corrupt rows/cols cannot ask for more memory than the
 // file holds values.
@@ -108,14 +94,14 @@ std::string CalibrationToYaml(const CalibrationResult& r, const CalibrationGener
     fs << "image_width" << cc.camera.width;
     fs << "image_height" << cc.camera.height;
     fs << "distortion_model" << CameraModelName(cc.camera.model);
-    fs << "camera_matrix" << ToMat(cc.camera.K());
-    fs << "distortion_coefficients" << ToMat(cc.camera.Distortion());
+    fs << "camera_matrix" << ToCvMat(cc.camera.K());
+    fs << "distortion_coefficients" << ToCvMat(cc.camera.Distortion());
     if (cc.calibrated) {
-      fs << "R" << ToMat(cc.cam_from_world.R());
-      fs << "t" << ToMat(cc.cam_from_world.translation);
+      fs << "R" << ToCvMat(cc.cam_from_world.R());
+      fs << "t" << ToCvMat(cc.cam_from_world.translation);
       fs << "reprojection_rms" << cc.rms_px;
       fs << "observations" << cc.observations;
-      fs << "position_std" << ToMat(cc.position_std);
+      fs << "position_std" << ToCvMat(cc.position_std);
       if (!cc.init.empty()) fs << "initialization" << cc.init;
       if (cc.has_time) {  // free-running cameras (issue 22): t_ref = (1 + rate) t + offset
         fs << "time_offset_s" << cc.time_offset_s << "time_offset_std_s" << cc.time_offset_std_s;
@@ -155,8 +141,8 @@ std::string CalibrationToYaml(const CalibrationResult& r, const CalibrationGener
   if (r.pairwise_rms.rows() == m && m > 0) {
     fs << "vision_graph"
        << "{";
-    fs << "pairwise_rms" << ToMat(r.pairwise_rms);
-    fs << "common_frames" << ToMatI(r.common_frames);
+    fs << "pairwise_rms" << ToCvMat(r.pairwise_rms);
+    fs << "common_frames" << ToCvMatInt(r.common_frames);
     // Pairs the partner limit skipped (by design, not failures): (a, b), a < b.
     std::vector<std::pair<int, int>> skipped;
     const std::string skip = kSkippedPairWhy;
@@ -167,7 +153,7 @@ std::string CalibrationToYaml(const CalibrationResult& r, const CalibrationGener
     if (!skipped.empty()) {
       Eigen::MatrixXi sp(skipped.size(), 2);
       for (size_t i = 0; i < skipped.size(); ++i) sp.row(i) << skipped[i].first, skipped[i].second;
-      fs << "skipped_pairs" << ToMatI(sp);
+      fs << "skipped_pairs" << ToCvMatInt(sp);
     }
     fs << "}";
   }
@@ -180,7 +166,7 @@ std::string CalibrationToYaml(const CalibrationResult& r, const CalibrationGener
     out(i, 1) = r.outliers[i].second;
   }
   fs << "num_outliers" << static_cast<int>(r.outliers.size());
-  if (!r.outliers.empty()) fs << "outliers" << ToMat(out);
+  if (!r.outliers.empty()) fs << "outliers" << ToCvMat(out);
   fs << "components"
      << "[";
   for (const auto& comp : r.components) {

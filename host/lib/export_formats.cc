@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "host/lib/io_util.h"
+#include "host/lib/yaml_util.h"
 
 namespace vsn {
 
@@ -278,13 +279,6 @@ bool ExportRos(const CalibrationResult& calib, const ExportOptions& o, const std
   return whole.Publish(error);
 }
 
-cv::Mat ToMat(const Eigen::MatrixXd& m) {
-  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
-  for (int r = 0; r < m.rows(); ++r)
-    for (int c = 0; c < m.cols(); ++c) out.at<double>(r, c) = m(r, c);
-  return out;
-}
-
 bool ExportStereo(const CalibrationResult& calib, const ExportOptions& o, const std::string& out,
                   std::string* error) {
   const int M = static_cast<int>(calib.cameras.size());
@@ -314,9 +308,9 @@ bool ExportStereo(const CalibrationResult& calib, const ExportOptions& o, const 
     fs << "distortion_model" << CameraModelName(c1.camera.model);
     fs << "image_size_1" << cv::Size(c1.camera.width, c1.camera.height);
     fs << "image_size_2" << cv::Size(c2.camera.width, c2.camera.height);
-    fs << "M1" << ToMat(c1.camera.K()) << "D1" << ToMat(c1.camera.Distortion());
-    fs << "M2" << ToMat(c2.camera.K()) << "D2" << ToMat(c2.camera.Distortion());
-    fs << "R" << ToMat(s.R) << "T" << ToMat(s.T) << "E" << ToMat(s.E) << "F" << ToMat(s.F);
+    fs << "M1" << ToCvMat(c1.camera.K()) << "D1" << ToCvMat(c1.camera.Distortion());
+    fs << "M2" << ToCvMat(c2.camera.K()) << "D2" << ToCvMat(c2.camera.Distortion());
+    fs << "R" << ToCvMat(s.R) << "T" << ToCvMat(s.T) << "E" << ToCvMat(s.E) << "F" << ToCvMat(s.F);
     fs << "units_per_metre" << o.units_per_metre;
     return AtomicWriteFile(out, fs.releaseAndGetString(), error);
   } catch (const std::exception& e) {

@@ -368,53 +368,50 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
 void ReadTruthForReport(const std::string& truth_dir, int num_cameras, ReportTruth* truth,
                         std::vector<std::string>* notes) {
   *truth = ReportTruth();
-  const std::string cams = truth_dir + "/cameras.yaml";
-  if (FileExists(cams)) {
-    cv::FileStorage fs;
+  // An optional truth file: absent, nothing; unreadable, a note with what is lost.
+  auto open = [&](const std::string& path, const char* lost, cv::FileStorage* fs) {
     std::string why;
-    if (!OpenStorageFile(cams, &fs, &why)) {
-      notes->push_back(why + "; no error against truth");
-    } else {
-      try {
-        std::vector<Rigid3d> poses;
-        for (int i = 0; i < num_cameras; ++i) {
-          Rigid3d p;
-          const cv::FileNode n = fs[CamName(i)];
-          if (n.empty() || !NodePose(n, &p)) break;
-          poses.push_back(p);
-        }
-        if (static_cast<int>(poses.size()) == num_cameras) {
-          truth->has_cameras = true;
-          truth->cam_from_world = poses;
-        } else {
-          notes->push_back(cams + ": fewer true poses than cameras; no error against truth");
-        }
-      } catch (const std::exception& e) {
-        notes->push_back(StorageError(e, cams) + "; no error against truth");
+    if (!FileExists(path)) return false;
+    if (OpenStorageFile(path, fs, &why)) return true;
+    notes->push_back(why + "; " + lost);
+    return false;
+  };
+  const std::string cams = truth_dir + "/cameras.yaml";
+  cv::FileStorage fs;
+  if (open(cams, "no error against truth", &fs)) {
+    try {
+      std::vector<Rigid3d> poses;
+      for (int i = 0; i < num_cameras; ++i) {
+        Rigid3d p;
+        const cv::FileNode n = fs[CamName(i)];
+        if (n.empty() || !NodePose(n, &p)) break;
+        poses.push_back(p);
       }
+      if (static_cast<int>(poses.size()) == num_cameras) {
+        truth->has_cameras = true;
+        truth->cam_from_world = poses;
+      } else {
+        notes->push_back(cams + ": fewer true poses than cameras; no error against truth");
+      }
+    } catch (const std::exception& e) {
+      notes->push_back(StorageError(e, cams) + "; no error against truth");
     }
   }
   const std::string scene = truth_dir + "/scene.yaml";
-  if (FileExists(scene)) {
-    cv::FileStorage fs;
-    std::string why;
-    if (!OpenStorageFile(scene, &fs, &why)) {
-      notes->push_back(why + "; occluders not drawn");
-    } else {
-      try {
-        const cv::FileNode occ = fs["occluders"];
-        if (!occ.empty() && occ.isSeq()) {
-          for (const auto& b : occ) {
-            std::vector<double> lo, hi;
-            if (NodeNumbers(b["min"], &lo) && NodeNumbers(b["max"], &hi) && lo.size() == 3 &&
-                hi.size() == 3)
-              truth->occluders.push_back(
-                  {Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2])});
-          }
+  if (open(scene, "occluders not drawn", &fs)) {
+    try {
+      const cv::FileNode occ = fs["occluders"];
+      if (!occ.empty() && occ.isSeq()) {
+        for (const auto& b : occ) {
+          std::vector<double> lo, hi;
+          if (NodeNumbers(b["min"], &lo) && NodeNumbers(b["max"], &hi) && lo.size() == 3 &&
+              hi.size() == 3)
+            truth->occluders.push_back(
+                {Eigen::Vector3d(lo[0], lo[1], lo[2]), Eigen::Vector3d(hi[0], hi[1], hi[2])});
         }
-      } catch (const std::exception& e) {
-        notes->push_back(StorageError(e, scene) + "; occluders not drawn");
       }
+    } catch (const std::exception& e) {
+      notes->push_back(StorageError(e, scene) + "; occluders not drawn");
     }
   }
 }

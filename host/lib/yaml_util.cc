@@ -8,6 +8,8 @@
 #include <string_view>
 #include <vector>
 
+#include <opencv2/core/eigen.hpp>
+
 #include "host/lib/io_util.h"
 
 namespace vsn {
@@ -166,6 +168,18 @@ bool ReadStorageFile(const std::string& path, std::string* text, std::string* er
 bool OpenStorageFile(const std::string& path, cv::FileStorage* fs, std::string* error) {
   std::string text;
   return ReadStorageFile(path, &text, error) && OpenStorageText(text, path, fs, error);
+}
+
+cv::Mat ToCvMat(const Eigen::MatrixXd& m) {
+  cv::Mat out;
+  cv::eigen2cv(m, out);
+  return out;
+}
+
+cv::Mat ToCvMatInt(const Eigen::MatrixXi& m) {
+  cv::Mat out;
+  cv::eigen2cv(m, out);
+  return out;
 }
 
 bool ReadSmallMatrix(const cv::FileNode& node, int max_rows, int max_cols, cv::Mat* out,

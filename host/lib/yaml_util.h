@@ -8,6 +8,7 @@
 #include <exception>
 #include <string>
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 namespace vsn {
@@ -44,6 +45,10 @@ bool CheckYamlText(const std::string& text, int* line, std::string* why);
 // One line for an exception thrown while opening or reading a FileStorage:
 // "NAME:LINE: message" for an OpenCV parse error, "NAME: message" otherwise.
 std::string StorageError(const std::exception& e, const std::string& name);
+
+// An Eigen matrix as a cv::Mat (CV_64F, CV_32S) to write with FileStorage.
+cv::Mat ToCvMat(const Eigen::MatrixXd& m);
+cv::Mat ToCvMatInt(const Eigen::MatrixXi& m);
 
 // Reads an `!!opencv-matrix` node of at most max_rows x max_cols into a
 // CV_64F matrix. False (with a reason) when the node is missing, not a

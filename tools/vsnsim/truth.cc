@@ -7,19 +7,13 @@
 
 #include "host/lib/camera.h"
 #include "host/lib/io_util.h"
+#include "host/lib/yaml_util.h"
 #include "tools/vsnsim/sim.h"
 
 namespace vsn {
 namespace sim {
 
 namespace {
-
-cv::Mat ToMat(const Eigen::MatrixXd& m) {
-  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
-  for (int r = 0; r < m.rows(); ++r)
-    for (int c = 0; c < m.cols(); ++c) out.at<double>(r, c) = m(r, c);
-  return out;
-}
 
 // Appends `,x` with `digits` decimals: std::to_chars is correctly rounded,
 // so the text equals printf's "%.*f", at a fraction of its cost (glibc's
@@ -94,9 +88,9 @@ bool WriteTruth(const std::string& dir, const Truth& truth, const Scene& scene,
       const Rigid3d& p = truth.cam_from_world[i];
       fs << ("cam" + std::to_string(i)) << "{";
       if (i < scene.cameras.size()) fs << "name" << scene.cameras[i].name;
-      fs << "R" << ToMat(p.R());
-      fs << "t" << ToMat(p.translation);
-      fs << "center" << ToMat(p.Center());
+      fs << "R" << ToCvMat(p.R());
+      fs << "t" << ToCvMat(p.translation);
+      fs << "center" << ToCvMat(p.Center());
       fs << "}";
     }
     if (!AtomicWriteFile(dir + "/cameras.yaml", fs.releaseAndGetString(), error)) return false;
