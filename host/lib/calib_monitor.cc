@@ -309,8 +309,17 @@ void CalibMonitor::CommitPose(int c, int64_t trigger, int64_t t_us) {
   cc.position_std = cov_c.diagonal().cwiseMax(0).cwiseSqrt();
   changed_.push_back(c);
   generation_++;
-  // The recovered camera's centre holds the refinement's gauge from now on.
-  if (refiner_) refiner_->SetGaugeCentre(c, cc.cam_from_world.Center());
+  // The recovered camera's centre holds the refinement's gauge from now on,
+  // and its drift filter restarts there: recovered_cov is in (w, v) with t'
+  // = exp(w) t + v, the filter's tangent (w, dt = t' - t = -[t]x w + v).
+  if (refiner_) {
+    refiner_->SetGaugeCentre(c, cc.cam_from_world.Center());
+    const Eigen::Vector3d t = cc.cam_from_world.translation;
+    Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Identity();
+    J.bottomLeftCorner<3, 3>() << 0, t.z(), -t.y(), -t.z(), 0, t.x(), t.y(), -t.x(), 0;
+    refiner_->ResetCamera(c, cc.cam_from_world,
+                          J * cams_status_[c].recovered_cov * J.transpose());
+  }
   if (on_change) on_change(calib_, changed_, trigger, t_us);
   changed_.clear();
 }
@@ -325,26 +334,28 @@ void CalibMonitor::ApplyRefinement(const RefineResult& r, int64_t trigger, int64
     if (!r.active[c] || st.state != CalibState::kOk || cams_[c].settle_until > 0 ||
         r.versions[c] != pose_version_[c])
       continue;
+    // The drift filter's estimate now against the pose in use.
+    if (c >= static_cast<int>(r.filtered_poses.size())) continue;
+    const Rigid3d& pose = r.filtered_poses[c];
+    const Eigen::Matrix<double, 6, 6>& cov = r.filtered_cov[c];
     const Rigid3d old = tracker_->pose(c);
-    const Eigen::Matrix<double, 6, 1> d = RefineTangent(old, r.poses[c]);
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(r.cov[c]);
-    if (ldlt.info() != Eigen::Success) continue;
-    const double m2 = d.dot(ldlt.solve(d));
-    if (!(m2 > opt_.refine.significance_chi2)) continue;  // within its noise: kept
-    tracker_->SetCameraPose(c, r.poses[c]);
+    if (!RefineSignificant(old, pose, cov, opt_.refine.significance_chi2))
+      continue;  // within its noise: kept
+    const Eigen::Matrix<double, 6, 1> d = RefineTangent(old, pose);
+    tracker_->SetCameraPose(c, pose);
     pose_version_[c]++;
     CameraCalibration& cc = calib_.cameras[c];
-    cc.cam_from_world = r.poses[c];
+    cc.cam_from_world = pose;
     // Centre C = -R^T t: dC = -R^T [t]x w - R^T dt.
-    const Eigen::Matrix3d Rt = r.poses[c].R().transpose();
-    const Eigen::Vector3d t = r.poses[c].translation;
+    const Eigen::Matrix3d Rt = pose.R().transpose();
+    const Eigen::Vector3d t = pose.translation;
     Eigen::Matrix3d tx;
     tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
     Eigen::Matrix<double, 3, 6> J;
     J << -Rt * tx, -Rt;
-    cc.position_std = (J * r.cov[c] * J.transpose()).diagonal().cwiseMax(0).cwiseSqrt();
+    cc.position_std = (J * cov * J.transpose()).diagonal().cwiseMax(0).cwiseSqrt();
     st.correction_deg = d.head<3>().norm() * 180 / M_PI;
-    st.correction_mm = (r.poses[c].Center() - old.Center()).norm() * 1000;
+    st.correction_mm = (pose.Center() - old.Center()).norm() * 1000;
     st.cusum_offset = st.cusum_scale = 0;  // its residuals so far were against the old pose
     CalibEvent e;
     e.trigger = trigger;

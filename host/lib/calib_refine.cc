@@ -11,7 +11,8 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/Geometry>
-#include <Eigen/LU>
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
 
 #include "host/lib/bundle.h"
 #include "host/lib/bundle_lm.h"
@@ -21,7 +22,7 @@ namespace vsn {
 
 namespace {
 
-constexpr double kGaugeWeight = 1e3;  // px per metre of constraint (any > 0 holds at the optimum)
+constexpr double kGaugeWeight = 1e6;  // px per metre of constraint: 1 um costs 1 px
 
 // The 7 gauge constraints (calib_refine.h) on the centres C_i = -R_i^T t_i
 // of n cameras, q_i (Ceres order w, x, y, z) and t_i, against C0_i.
@@ -75,37 +76,44 @@ struct GaugeCost {
   std::vector<Eigen::Vector3d> c0_;
 };
 
-// The prior on a camera's pose, centred at the job's pose (R0, C0): residual
-// = sigma_px * [w / sd_rot; (C - C0) / sd_pos] with Exp(w) = R R0^T and C =
-// -R^T t the centre (px, like the pixel residuals, so that it adds sigma^2
-// times its negative log-likelihood). On the centre, not on t: a camera that
-// turns about its centre moves t.
-struct PosePrior {
-  PosePrior(const Rigid3d& p0, double w_rot, double w_pos) : w_rot_(w_rot), w_pos_(w_pos) {
-    const PoseBlock b(p0);
-    for (int i = 0; i < 4; ++i) q0_[i] = b.q[i];
-    q0_[1] = -q0_[1], q0_[2] = -q0_[2], q0_[3] = -q0_[3];  // the inverse
-    const Eigen::Vector3d c = p0.Center();
-    for (int i = 0; i < 3; ++i) c0_[i] = c[i];
+// The prior on the solved cameras' poses, centred at the job's poses p0:
+// residual = sigma_px * U^T d with d the stacked tangents (drift_filter.h:
+// Exp(w) = R R0^T, dt = t - t0) and U U^T the prior's information (px, like
+// the pixel residuals, so that it adds sigma^2 times its negative
+// log-likelihood).
+struct JointPrior {
+  JointPrior(const std::vector<Rigid3d>& p0, Eigen::MatrixXd UT) : UT_(std::move(UT)) {
+    for (const Rigid3d& p : p0) {
+      const PoseBlock b(p);
+      q0inv_.push_back({b.q[0], -b.q[1], -b.q[2], -b.q[3]});
+      t0_.push_back(p.translation);
+    }
   }
   template <typename T>
-  bool operator()(const T* q, const T* t, T* r) const {
-    const T q0inv[4] = {T(q0_[0]), T(q0_[1]), T(q0_[2]), T(q0_[3])};
-    T dq[4];
-    ceres::QuaternionProduct(q, q0inv, dq);
-    if (dq[0] < T(0))
-      for (T& x : dq) x = -x;
-    ceres::QuaternionToAngleAxis(dq, r);
-    const T qc[4] = {q[0], -q[1], -q[2], -q[3]};
-    T c[3];
-    ceres::UnitQuaternionRotatePoint(qc, t, c);
-    for (int k = 0; k < 3; ++k) {
-      r[k] *= T(w_rot_);
-      r[3 + k] = T(w_pos_) * (-c[k] - T(c0_[k]));
+  bool operator()(T const* const* params, T* residuals) const {
+    const size_t n = t0_.size();
+    std::vector<T> d(6 * n);
+    for (size_t i = 0; i < n; ++i) {
+      const T* q = params[2 * i];
+      const T* t = params[2 * i + 1];
+      const T q0inv[4] = {T(q0inv_[i][0]), T(q0inv_[i][1]), T(q0inv_[i][2]), T(q0inv_[i][3])};
+      T dq[4];
+      ceres::QuaternionProduct(q, q0inv, dq);
+      if (dq[0] < T(0))
+        for (T& x : dq) x = -x;
+      ceres::QuaternionToAngleAxis(dq, &d[6 * i]);
+      for (int k = 0; k < 3; ++k) d[6 * i + 3 + k] = t[k] - T(t0_[i][k]);
+    }
+    for (int r = 0; r < UT_.rows(); ++r) {
+      T sum = T(0);
+      for (int k = 0; k < UT_.cols(); ++k) sum += T(UT_(r, k)) * d[k];
+      residuals[r] = sum;
     }
     return true;
   }
-  double q0_[4], c0_[3], w_rot_, w_pos_;
+  Eigen::MatrixXd UT_;
+  std::vector<std::array<double, 4>> q0inv_;
+  std::vector<Eigen::Vector3d> t0_;
 };
 
 // g (7) at the given poses.
@@ -127,41 +135,45 @@ Eigen::Matrix<double, 7, 1> Gauge(const std::vector<Eigen::Vector3d>& c0,
   return g;
 }
 
-Rigid3d Perturb(const Rigid3d& p, const Eigen::Matrix<double, 6, 1>& d) {
-  const Eigen::Vector3d w = d.head<3>();
-  const double a = w.norm();
-  const Eigen::Quaterniond dq =
-      a > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(a, w / a)) : Eigen::Quaterniond::Identity();
-  return Rigid3d(dq * p.rotation, p.translation + d.tail<3>());
-}
-
 // The job as a bundle problem: no reference camera, every marker a point.
 struct JobProblem {
-  double sd_rot = 0, sd_pos = 0;  // the pose prior (rad, m)
   BundleState state;
+  std::vector<int> solved;      // the cameras solved (the job's active ones), in order
+  Eigen::MatrixXd prior_info;   // their prior's information (6 per camera, rad and m)
   std::vector<int> gauge;  // cameras holding the gauge
   std::vector<Eigen::Vector3d> c0;
 };
 
 bool BuildJob(const RefineJob& job, const CalibRefineOptions& options, JobProblem* p,
               std::string* why) {
-  const int min_camera_obs = options.min_camera_obs;
-  p->sd_rot = options.prior_deg * M_PI / 180;
-  p->sd_pos = options.prior_mm * 1e-3;
   const size_t M = job.cameras.size();
   BundleState& st = p->state;
   st.cameras = job.cameras;
   st.cam_from_ref = job.poses;
   st.reference = -1;  // every pose free: the gauge term holds the world frame
   st.offsets = {0.0};
-  std::vector<int> count(M, 0);
-  for (const RefineObservation& o : job.obs)
-    if (o.camera >= 0 && o.camera < static_cast<int>(M) && job.active[o.camera]) count[o.camera]++;
   st.camera_active.assign(M, 0);
-  for (size_t c = 0; c < M; ++c) st.camera_active[c] = job.active[c] && count[c] >= min_camera_obs;
-  std::vector<int> per_point(job.points.size(), 0);
-  for (const RefineObservation& o : job.obs)
-    if (st.camera_active[o.camera]) per_point[o.point]++;
+  for (size_t c = 0; c < M; ++c) st.camera_active[c] = job.active[c];
+  // A camera takes part with min_camera_obs observations of points that >= 2
+  // taking part see (until that is stable).
+  std::vector<int> per_point(job.points.size());
+  for (bool changed = true; changed;) {
+    changed = false;
+    std::fill(per_point.begin(), per_point.end(), 0);
+    for (const RefineObservation& o : job.obs)
+      if (o.camera >= 0 && o.camera < static_cast<int>(M) && st.camera_active[o.camera])
+        per_point[o.point]++;
+    std::vector<int> count(M, 0);
+    for (const RefineObservation& o : job.obs)
+      if (o.camera >= 0 && o.camera < static_cast<int>(M) && st.camera_active[o.camera] &&
+          per_point[o.point] >= 2)
+        count[o.camera]++;
+    for (size_t c = 0; c < M; ++c)
+      if (st.camera_active[c] && count[c] < options.min_camera_obs) {
+        st.camera_active[c] = 0;
+        changed = true;
+      }
+  }
   std::vector<int> frame_of(job.points.size(), -1);
   for (size_t i = 0; i < job.points.size(); ++i) {
     if (per_point[i] < 2) continue;
@@ -173,7 +185,9 @@ bool BuildJob(const RefineJob& job, const CalibRefineOptions& options, JobProble
     st.frames.push_back(f);
   }
   for (const RefineObservation& o : job.obs) {
-    if (!st.camera_active[o.camera] || frame_of[o.point] < 0) continue;
+    if (o.camera < 0 || o.camera >= static_cast<int>(M) || !st.camera_active[o.camera] ||
+        frame_of[o.point] < 0)
+      continue;
     BundleObservation b;
     b.frame_index = frame_of[o.point];
     b.camera = o.camera;
@@ -181,8 +195,13 @@ bool BuildJob(const RefineJob& job, const CalibRefineOptions& options, JobProble
     b.uv = o.uv;
     st.obs.push_back(b);
   }
+  // Every camera the job lets take part is solved, those without enough
+  // observations on the prior alone: the cameras holding the gauge stay the
+  // same from window to window.
   for (size_t c = 0; c < M; ++c) {
-    if (!st.camera_active[c] || !job.in_gauge[c]) continue;
+    if (!job.active[c]) continue;
+    p->solved.push_back(static_cast<int>(c));
+    if (!job.in_gauge[c]) continue;
     p->gauge.push_back(static_cast<int>(c));
     p->c0.push_back(job.gauge_centres[c]);
   }
@@ -190,98 +209,116 @@ bool BuildJob(const RefineJob& job, const CalibRefineOptions& options, JobProble
     *why = "fewer than 3 cameras to hold the world frame";
     return false;
   }
+  // The prior's marginal on the solved cameras, inverted.
+  const int n = static_cast<int>(p->solved.size());
+  std::vector<int> idx;
+  for (int c : p->solved)
+    for (int k = 0; k < 6; ++k) idx.push_back(6 * c + k);
+  Eigen::MatrixXd prior(6 * n, 6 * n);
+  if (job.prior_cov.rows() == static_cast<int>(6 * M) &&
+      job.prior_cov.cols() == static_cast<int>(6 * M)) {
+    prior = job.prior_cov(idx, idx);
+  } else {
+    prior.setZero();
+    for (int i = 0; i < n; ++i)
+      prior.block<6, 6>(6 * i, 6 * i) =
+          DriftFilter::TangentCovariance(job.poses[p->solved[i]], options.prior_deg * M_PI / 180,
+                                         options.prior_mm * 1e-3);
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (prior + prior.transpose()));
+  if (llt.info() != Eigen::Success) {
+    *why = "the prior's covariance is not positive definite";
+    return false;
+  }
+  p->prior_info = llt.solve(Eigen::MatrixXd::Identity(6 * n, 6 * n));
+  p->prior_info = 0.5 * (p->prior_info + p->prior_info.transpose()).eval();
   return true;
 }
 
 bool Covariance(const JobProblem& p, double sigma, std::vector<Eigen::Matrix<double, 6, 6>>* cov,
-                std::string* error) {
+                Eigen::MatrixXd* joint, std::string* error) {
   const BundleState& st = p.state;
   ReducedCameraSystem rcs;
   if (!ComputeReducedCameraSystem(st, 1, &rcs, error)) return false;
-  const int dim = static_cast<int>(rcs.S.rows());
+  // The information of the solved cameras' poses (per px^2): the data's
+  // (the points eliminated) and the prior's.
+  const int n = static_cast<int>(p.solved.size());
+  const int dim = 6 * n;
+  Eigen::MatrixXd H = sigma * sigma * p.prior_info;
+  for (int i = 0; i < n; ++i) {
+    const int pi = rcs.pose_index[p.solved[i]];
+    if (pi < 0) continue;
+    for (int j = 0; j < n; ++j) {
+      const int pj = rcs.pose_index[p.solved[j]];
+      if (pj >= 0) H.block<6, 6>(6 * i, 6 * j) += rcs.S.block<6, 6>(pi, pj);
+    }
+  }
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(7, dim);
   std::vector<Rigid3d> poses;
   for (int c : p.gauge) poses.push_back(st.cam_from_ref[c]);
   constexpr double kEps = 1e-6;
   for (size_t i = 0; i < p.gauge.size(); ++i) {
-    const int pi = rcs.pose_index[p.gauge[i]];
-    if (pi < 0) continue;
+    const int col =
+        6 * static_cast<int>(std::find(p.solved.begin(), p.solved.end(), p.gauge[i]) -
+                             p.solved.begin());
     for (int j = 0; j < 6; ++j) {
       Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
       d[j] = kEps;
       std::vector<Rigid3d> a = poses, b = poses;
-      a[i] = Perturb(poses[i], d);
-      b[i] = Perturb(poses[i], -d);
-      G.col(pi + j) = (Gauge(p.c0, a) - Gauge(p.c0, b)) / (2 * kEps);
+      a[i] = RefineStep(poses[i], d);
+      b[i] = RefineStep(poses[i], -d);
+      G.col(col + j) = (Gauge(p.c0, a) - Gauge(p.c0, b)) / (2 * kEps);
     }
   }
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(dim + 7, dim + 7);
-  K.topLeftCorner(dim, dim) = rcs.S;
-  for (size_t c = 0; c < st.cameras.size(); ++c) {  // the priors' information
-    const int pi = rcs.pose_index[c];
-    if (pi < 0) continue;
-    // Centre C = -R^T t: dC = -R^T [t]x w - R^T dt in the tangent [w, dt].
-    const Rigid3d& pose = st.cam_from_ref[c];
-    const Eigen::Matrix3d Rt = pose.R().transpose();
-    const Eigen::Vector3d t = pose.translation;
-    Eigen::Matrix3d tx;
-    tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
-    Eigen::Matrix<double, 3, 6> Jc;
-    Jc << -Rt * tx, -Rt;
-    Eigen::Matrix<double, 6, 6> info = Jc.transpose() * Jc / (p.sd_pos * p.sd_pos);
-    info.topLeftCorner<3, 3>() += Eigen::Matrix3d::Identity() / (p.sd_rot * p.sd_rot);
-    K.block<6, 6>(pi, pi) += sigma * sigma * info;
-  }
-  // The constraints' rows scaled to the information's size (the top-left
-  // block of the inverse does not change; the LU's rank test needs it).
-  const double scale = std::sqrt(std::max(K.diagonal().maxCoeff(), 1e-300)) /
-                       std::max(G.cwiseAbs().maxCoeff(), 1e-300);
-  K.topRightCorner(dim, 7) = scale * G.transpose();
-  K.bottomLeftCorner(7, dim) = scale * G;
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(K);
-  if (!lu.isInvertible()) {
+  // The constrained covariance N (N^T H N)^-1 N^T, N a basis of G's null
+  // space: robust when the prior already holds the gauge's directions (a
+  // KKT system's pivots would then span too many orders of magnitude).
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(G, Eigen::ComputeFullV);
+  const int rank = static_cast<int>((svd.singularValues().array() >
+                                     1e-12 * std::max(svd.singularValues()(0), 1e-300))
+                                        .count());
+  const Eigen::MatrixXd N = svd.matrixV().rightCols(dim - rank);
+  const Eigen::MatrixXd A = N.transpose() * H * N;
+  const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (A + A.transpose()));
+  if (rank != 7 || llt.info() != Eigen::Success) {
     if (error) *error = "the window does not fix every camera";
     return false;
   }
-  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(dim + 7, dim);
-  rhs.topRows(dim).setIdentity();
-  const Eigen::MatrixXd X = lu.solve(rhs);
-  cov->assign(st.cameras.size(), Eigen::Matrix<double, 6, 6>::Zero());
-  for (size_t c = 0; c < st.cameras.size(); ++c) {
-    const int pi = rcs.pose_index[c];
-    if (pi < 0) continue;
-    Eigen::Matrix<double, 6, 6> P = X.block<6, 6>(pi, pi);
+  const Eigen::MatrixXd X = N * llt.solve(N.transpose());
+  const int M = static_cast<int>(st.cameras.size());
+  cov->assign(M, Eigen::Matrix<double, 6, 6>::Zero());
+  joint->setZero(6 * M, 6 * M);
+  for (int i = 0; i < n; ++i) {
+    const int c = p.solved[i];
+    Eigen::Matrix<double, 6, 6> P = X.block<6, 6>(6 * i, 6 * i);
     P = 0.5 * (P + P.transpose()).eval();
     if (!P.allFinite() || P.diagonal().minCoeff() <= 0) {
       if (error) *error = "the window does not fix every camera";
       return false;
     }
     (*cov)[c] = sigma * sigma * P;
+    for (int j = 0; j < n; ++j)
+      joint->block<6, 6>(6 * c, 6 * p.solved[j]) = sigma * sigma * X.block<6, 6>(6 * i, 6 * j);
   }
+  *joint = 0.5 * (*joint + joint->transpose()).eval();
   return true;
 }
 
 }  // namespace
 
-Eigen::Matrix<double, 6, 1> RefineTangent(const Rigid3d& a, const Rigid3d& b) {
-  const Eigen::AngleAxisd aa(b.rotation * a.rotation.conjugate());
-  Eigen::Matrix<double, 6, 1> d;
-  d.head<3>() = aa.angle() * aa.axis();
-  d.tail<3>() = b.translation - a.translation;
-  return d;
-}
-
 bool RefineJobCovariance(const RefineJob& job, const CalibRefineOptions& options,
                          std::vector<char>* active, std::vector<Eigen::Matrix<double, 6, 6>>* cov,
-                         std::string* error) {
+                         std::string* error, Eigen::MatrixXd* joint) {
   JobProblem p;
   std::string why;
   if (!BuildJob(job, options, &p, &why)) {
     if (error) *error = why;
     return false;
   }
-  *active = p.state.camera_active;
-  return Covariance(p, job.sigma_px > 0 ? job.sigma_px : 0.2, cov, error);
+  active->assign(job.cameras.size(), 0);
+  for (int c : p.solved) (*active)[c] = 1;
+  Eigen::MatrixXd j;
+  return Covariance(p, job.sigma_px > 0 ? job.sigma_px : 0.2, cov, joint ? joint : &j, error);
 }
 
 bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, RefineResult* out) {
@@ -294,7 +331,8 @@ bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, Ref
   JobProblem p;
   if (!BuildJob(job, options, &p, &out->why)) return false;
   BundleState& st = p.state;
-  out->active = st.camera_active;
+  out->active.assign(st.cameras.size(), 0);
+  for (int c : p.solved) out->active[c] = 1;
   out->points = static_cast<int>(st.frames.size());
   out->observations = static_cast<int>(st.obs.size());
   const double sigma = job.sigma_px > 0 ? job.sigma_px : 0.2;
@@ -316,11 +354,32 @@ bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, Ref
     gauge->SetNumResiduals(7);
     problem.AddResidualBlock(gauge, nullptr, params);
   }
-  for (size_t c = 0; c < st.cameras.size(); ++c) {
-    if (!st.camera_active[c] || !problem.HasParameterBlock(blocks.q[c].data())) continue;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PosePrior, 6, 4, 3>(
-                                 new PosePrior(job.poses[c], sigma / p.sd_rot, sigma / p.sd_pos)),
-                             nullptr, blocks.q[c].data(), blocks.t[c].data());
+  {
+    // The prior on the solved cameras (U^T with U U^T its information).
+    const Eigen::LLT<Eigen::MatrixXd> llt(p.prior_info);
+    if (llt.info() != Eigen::Success) {
+      out->why = "the prior's information is not positive definite";
+      return false;
+    }
+    std::vector<Rigid3d> p0;
+    for (int c : p.solved) {
+      if (!problem.HasParameterBlock(blocks.q[c].data())) {  // on the prior alone
+        problem.AddParameterBlock(blocks.q[c].data(), 4, new ceres::QuaternionManifold());
+        problem.AddParameterBlock(blocks.t[c].data(), 3);
+      }
+      p0.push_back(job.poses[c]);
+    }
+    const Eigen::MatrixXd UT = sigma * Eigen::MatrixXd(llt.matrixU());
+    auto* prior = new ceres::DynamicAutoDiffCostFunction<JointPrior, 6>(new JointPrior(p0, UT));
+    std::vector<double*> params;
+    for (int c : p.solved) {
+      prior->AddParameterBlock(4);
+      prior->AddParameterBlock(3);
+      params.push_back(blocks.q[c].data());
+      params.push_back(blocks.t[c].data());
+    }
+    prior->SetNumResiduals(static_cast<int>(UT.rows()));
+    problem.AddResidualBlock(prior, nullptr, params);
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
@@ -349,7 +408,7 @@ bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, Ref
   out->rms_px = s.num_residuals_reduced > 7
                     ? std::sqrt(2 * s.final_cost / static_cast<double>(s.num_residuals_reduced - 7))
                     : 0;
-  if (!Covariance(p, sigma, &out->cov, &out->why)) return false;
+  if (!Covariance(p, sigma, &out->cov, &out->joint_cov, &out->why)) return false;
   out->mean_trigger.assign(st.cameras.size(), 0);
   std::vector<int> n(st.cameras.size(), 0);
   for (const RefineObservation& o : job.obs) {
@@ -359,11 +418,25 @@ bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, Ref
   }
   for (size_t c = 0; c < st.cameras.size(); ++c) {
     if (n[c]) out->mean_trigger[c] /= n[c];
-    if (st.camera_active[c]) out->poses[c] = st.cam_from_ref[c];
+  }
+  for (int c : p.solved) {
+    PoseBlock b;
+    for (int i = 0; i < 4; ++i) b.q[i] = blocks.q[c][i];
+    for (int i = 0; i < 3; ++i) b.t[i] = blocks.t[c][i];
+    out->poses[c] = b.ToRigid();
   }
   out->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out->ok = true;
   return true;
+}
+
+bool RefineSignificant(const Rigid3d& in_use, const Rigid3d& estimate,
+                       const Eigen::Matrix<double, 6, 6>& cov, double chi2, double* m2_out) {
+  const Eigen::Vector3d w = RefineTangent(in_use, estimate).head<3>();
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(cov.topLeftCorner<3, 3>());
+  const double m2 = ldlt.info() == Eigen::Success ? w.dot(ldlt.solve(w)) : 0;
+  if (m2_out) *m2_out = m2;
+  return m2 > chi2;
 }
 
 CalibRefiner::CalibRefiner(const std::vector<Camera>& cameras,
@@ -401,8 +474,54 @@ void CalibRefiner::Add(const TrackFrame& frame, const std::vector<char>& camera_
   }
   last_kept_us_ = t_us;
   if (!f.points.empty()) window_.push_back(std::move(f));
-  const int64_t keep_from = t_us - static_cast<int64_t>(opt_.window_s * 1e6);
+  // The frames since the last job (bounded while jobs cannot be taken).
+  const int64_t keep_from = t_us - static_cast<int64_t>(2 * opt_.period_s * 1e6);
   while (!window_.empty() && window_.front().t_us < keep_from) window_.pop_front();
+}
+
+void CalibRefiner::ResetCamera(int c, const Rigid3d& pose, const Eigen::Matrix<double, 6, 6>& cov) {
+  if (filter_.initialized()) filter_.Reset(c, pose, cov);
+  if (in_flight_) resets_.push_back({c, pose, cov});
+}
+
+void CalibRefiner::Finish(int64_t t_us, const std::vector<Rigid3d>& in_use, RefineResult* r) {
+  if (r->ok) {
+    if (!filter_.Update(r->active, r->poses, r->joint_cov)) {
+      r->ok = false;
+      r->why = "the filter's prior is singular";
+    }
+  }
+  for (const Reset& x : resets_) filter_.Reset(x.camera, x.pose, x.cov);
+  resets_.clear();
+  // Each camera's estimate now given the others at their poses in use (what
+  // the monitor's residuals see): from the information Lambda = P^-1,
+  // d_c = -Lambda_cc^-1 Lambda_co (x_o in use - x_o), cov Lambda_cc^-1.
+  const DriftFilter now = filter_.PredictedAt(static_cast<double>(t_us) * 1e-6);
+  const int M = now.num_cameras();
+  r->filtered_poses = now.poses();
+  r->filtered_cov.assign(M, Eigen::Matrix<double, 6, 6>::Zero());
+  r->filtered_t_us = t_us;
+  const Eigen::MatrixXd P = now.PoseCovariance();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(P);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) {
+    r->ok = false;
+    r->why = "the filter's covariance is singular";
+    return;
+  }
+  const Eigen::MatrixXd L = ldlt.solve(Eigen::MatrixXd::Identity(6 * M, 6 * M));
+  Eigen::VectorXd d(6 * M);
+  for (int c = 0; c < M; ++c)
+    d.segment<6>(6 * c) = c < static_cast<int>(in_use.size())
+                              ? RefineTangent(now.poses()[c], in_use[c])
+                              : Eigen::Matrix<double, 6, 1>::Zero();
+  for (int c = 0; c < M; ++c) {
+    const Eigen::Matrix<double, 6, 6> Lcc = 0.5 * (L.block<6, 6>(6 * c, 6 * c) +
+                                                   L.block<6, 6>(6 * c, 6 * c).transpose());
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> lc(Lcc);
+    Eigen::Matrix<double, 6, 1> rhs = L.middleRows<6>(6 * c) * d - Lcc * d.segment<6>(6 * c);
+    r->filtered_poses[c] = RefineStep(now.poses()[c], -lc.solve(rhs));
+    r->filtered_cov[c] = lc.solve(Eigen::Matrix<double, 6, 6>::Identity());
+  }
 }
 
 bool CalibRefiner::Step(int64_t trigger, int64_t t_us, const std::vector<Rigid3d>& poses,
@@ -412,6 +531,7 @@ bool CalibRefiner::Step(int64_t trigger, int64_t t_us, const std::vector<Rigid3d
   if (in_flight_) {  // the job started period_s ago: its result now
     Join();
     in_flight_ = false;
+    Finish(t_us, poses, result_.get());
     *out = *result_;
     return true;
   }
@@ -420,7 +540,6 @@ bool CalibRefiner::Step(int64_t trigger, int64_t t_us, const std::vector<Rigid3d
   if (static_cast<int>(n) < opt_.min_points) return false;
   auto job = std::make_shared<RefineJob>();
   job->cameras = cameras_;
-  job->poses = poses;
   job->active.assign(cameras_.size(), 1);
   job->gauge_centres = centres_;
   job->in_gauge = in_gauge_;
@@ -428,14 +547,33 @@ bool CalibRefiner::Step(int64_t trigger, int64_t t_us, const std::vector<Rigid3d
   job->trigger = trigger;
   job->t_us = t_us;
   job->sigma_px = sigma_px;
+  double sum_t = 0;
   for (const Frame& f : window_) {
     for (const Point& p : f.points) {
       const int id = static_cast<int>(job->points.size());
       job->points.push_back(p.X);
-      for (size_t k = 0; k < p.cameras.size(); ++k)
+      for (size_t k = 0; k < p.cameras.size(); ++k) {
         job->obs.push_back({id, p.cameras[k], p.uv[k], f.trigger});
+        sum_t += static_cast<double>(f.t_us) * 1e-6;
+      }
     }
   }
+  window_.clear();  // each frame informs the filter once
+  job->t_s = job->obs.empty() ? static_cast<double>(t_us) * 1e-6
+                              : sum_t / static_cast<double>(job->obs.size());
+  // The prior: the filter's prediction at the window's time (started at
+  // the poses in use and the calibration's uncertainty).
+  if (!filter_.initialized()) {
+    const int M = static_cast<int>(cameras_.size());
+    Eigen::MatrixXd P0 = Eigen::MatrixXd::Zero(6 * M, 6 * M);
+    for (int c = 0; c < M; ++c)
+      P0.block<6, 6>(6 * c, 6 * c) = DriftFilter::TangentCovariance(
+          poses[c], opt_.prior_deg * M_PI / 180, opt_.prior_mm * 1e-3);
+    filter_.Init(poses, P0, job->t_s, opt_.drift);
+  }
+  filter_.Predict(job->t_s);
+  job->poses = filter_.poses();
+  job->prior_cov = filter_.PoseCovariance();
   last_start_us_ = t_us;
   jobs_++;
   job_ = std::move(job);
@@ -443,6 +581,7 @@ bool CalibRefiner::Step(int64_t trigger, int64_t t_us, const std::vector<Rigid3d
   if (!opt_.threaded) {
     SolveRefineJob(*job_, opt_, result_.get());
     result_->job = job_;
+    Finish(t_us, poses, result_.get());
     *out = *result_;
     return true;
   }

@@ -4,12 +4,21 @@
 //
 // Window. Of the tracked frames one every 1/decimate_hz s is kept (its
 // markers seen by >= 2 cameras in the monitor's ok state, at most
-// max_points_per_frame of them), the last window_s seconds. Every period_s a
-// job is taken from the window (the cameras' current poses, the points as
-// tracked, their blobs) and solved off the per-frame path: in a worker
-// thread, whose result is taken period_s later (joined then: a log replay
-// gives the same result at the same trigger as a live run), or at once
-// (threaded = false, for tests).
+// max_points_per_frame of them). Every period_s a job is taken of the frames
+// kept since the last job (the windows do not overlap: each frame informs the
+// filter once) and solved off the per-frame path: in a worker thread, whose
+// result is taken period_s later (joined then: a log replay gives the same
+// result at the same trigger as a live run), or at once (threaded = false,
+// for tests).
+//
+// Filter (host/lib/drift_filter.h). One window of a small body fixes a
+// camera's rotation to about 0.014 deg, no better than what the monitor
+// flags, so the windows' information is accumulated: a Kalman filter over
+// every camera's pose and rate (constant velocity, the rate's sd and its
+// change per minute stated in `drift`). A job's prior is the filter's
+// prediction at the window's mean observation time (mean and joint
+// covariance of every camera's pose), the window's solve is the update, and
+// the result the filter's estimate predicted to the time it is taken.
 //
 // Solve. The project's bundle adjustment problem (host/lib/bundle.h:
 // BuildBundleProblem with every marker an unpaired point and no reference
@@ -30,9 +39,11 @@
 //
 // Covariance. sigma^2 times the top-left block of [S G^T; G 0]^-1, S the
 // reduced camera system of the window's data (bundle_lm.h, the points
-// eliminated), G the gauge constraints' Jacobian: the pose covariance of the
-// gauge-constrained estimate. Evaluated at the truth it is the window's
-// Cramer-Rao bound (tests).
+// eliminated) plus sigma^2 times the prior's information, G the gauge
+// constraints' Jacobian: the pose covariance of the gauge-constrained
+// estimate. Evaluated at the truth, with the prior the filter run on the
+// truth's information gives, it is the bound of the data the filter has used
+// (tests).
 //
 // Tangent of a pose (as ComputeReducedCameraSystem): [w (3): R' = Exp(w) R,
 // dt (3): t' = t + dt], cam_from_world.
@@ -48,27 +59,28 @@
 #include <Eigen/Core>
 
 #include "host/lib/camera.h"
+#include "host/lib/drift_filter.h"
 #include "host/lib/geometry.h"
 #include "host/lib/track.h"
 
 namespace vsn {
 
 struct CalibRefineOptions {
-  double window_s = 4.0;         // the sliding window
-  double period_s = 2.0;         // a job every period_s, its result period_s later
+  double period_s = 2.0;         // a job (a window) every period_s, its result period_s later
   double decimate_hz = 25;       // frames kept per second
   int max_points_per_frame = 8;  // markers kept per frame
   int min_points = 100;          // a job needs this many points
   int min_camera_obs = 30;       // a camera enters a job with this many observations
-  // A camera changed "beyond its noise": the Mahalanobis^2 of its pose
-  // change under the window's covariance above the chi^2(6) upper 1e-3 point.
-  double significance_chi2 = 22.46;
-  // A prior on every camera's pose at its current value (a camera moves
-  // little between two windows): it holds the directions the window's markers
-  // fix weakly (a small body in a corner of the volume) where they were,
-  // while a camera the markers do fix follows them.
-  double prior_deg = 0.02;  // rotation, sd per axis
-  double prior_mm = 0.1;    // the centre, sd per axis (thermal drift turns a camera)
+  // A camera changed "beyond its noise": the Mahalanobis^2 of the rotation
+  // of the filter's estimate (given the other cameras at their poses in use)
+  // against the pose in use, above the chi^2(3) upper 1e-3 point
+  // (RefineSignificant).
+  double significance_chi2 = 16.27;
+  // The calibration's uncertainty at the start (the filter's first prior; a
+  // job without a prior_cov uses it too): sd per axis.
+  double prior_deg = 0.02;  // rotation
+  double prior_mm = 0.1;    // the centre
+  DriftModel drift;         // the filter's model (drift_filter.h)
   int max_iterations = 25;
   bool threaded = true;
 };
@@ -91,6 +103,10 @@ struct RefineJob {
   std::vector<int> versions;      // per camera: the monitor's pose version at the snapshot
   int64_t trigger = 0, t_us = 0;  // when taken
   double sigma_px = 0.2;
+  // The prior on the poses (6M x 6M, the tangent of drift_filter.h) centred
+  // at `poses`; empty: independent, prior_deg and prior_mm per axis.
+  Eigen::MatrixXd prior_cov;
+  double t_s = 0;  // the window's mean observation time (board time, s)
 };
 
 struct RefineResult {
@@ -99,7 +115,15 @@ struct RefineResult {
   std::vector<char> active;                      // per camera: solved
   std::vector<Rigid3d> poses;                    // per camera (the job's when not active)
   std::vector<Eigen::Matrix<double, 6, 6>> cov;  // per camera, the tangent above (rad, m)
+  Eigen::MatrixXd joint_cov;                     // 6M x 6M, the solved cameras' rows
   std::vector<double> mean_trigger;              // per camera: its observations' mean trigger
+  // The filter's estimate after this window, predicted to filtered_t_us (when
+  // the result was taken): per camera its pose and covariance given the
+  // other cameras at their poses in use (CalibRefiner: the conditional
+  // Gaussian; what the monitor's leave-one-out residuals test).
+  std::vector<Rigid3d> filtered_poses;
+  std::vector<Eigen::Matrix<double, 6, 6>> filtered_cov;
+  int64_t filtered_t_us = 0;
   std::vector<int> versions;                     // the job's
   int points = 0, observations = 0, iterations = 0;
   double rms_px = 0, seconds = 0;
@@ -111,12 +135,18 @@ struct RefineResult {
 bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, RefineResult* out);
 // The gauge-constrained covariance at the job's poses and points as given (no
 // solve): the bound when they are the truth. cov per camera (zero when not
-// active).
+// active); joint (optional): 6M x 6M.
 bool RefineJobCovariance(const RefineJob& job, const CalibRefineOptions& options,
                          std::vector<char>* active, std::vector<Eigen::Matrix<double, 6, 6>>* cov,
-                         std::string* error);
-// A pose's change in the tangent above: b = Exp(w) a, dt = t_b - t_a.
-Eigen::Matrix<double, 6, 1> RefineTangent(const Rigid3d& a, const Rigid3d& b);
+                         std::string* error, Eigen::MatrixXd* joint = nullptr);
+
+// Whether the filter's estimate of a camera differs from the pose in use
+// beyond its noise: the rotation's Mahalanobis^2 under cov's rotation block
+// above chi2 (m2: that value). The rotation only: given the other cameras the
+// gauge pins the camera's centre, so its conditional variance is tiny and
+// says nothing about a drift (which turns the camera).
+bool RefineSignificant(const Rigid3d& in_use, const Rigid3d& estimate,
+                       const Eigen::Matrix<double, 6, 6>& cov, double chi2, double* m2 = nullptr);
 
 class CalibRefiner {
  public:
@@ -134,8 +164,13 @@ class CalibRefiner {
             const std::vector<int>& versions, double sigma_px, RefineResult* out);
   // The monitor recovered camera c: its centre now holds the gauge there.
   void SetGaugeCentre(int c, const Eigen::Vector3d& centre) { centres_[c] = centre; }
+  // The monitor re-estimated camera c (pose, covariance in the tangent of
+  // drift_filter.h): the filter restarts that camera there (also after a job
+  // in flight is taken).
+  void ResetCamera(int c, const Rigid3d& pose, const Eigen::Matrix<double, 6, 6>& cov);
   const CalibRefineOptions& options() const { return opt_; }
   int jobs() const { return jobs_; }
+  const DriftFilter& filter() const { return filter_; }  // at the last window's time
 
  private:
   struct Point {
@@ -148,6 +183,13 @@ class CalibRefiner {
     std::vector<Point> points;
   };
   void Join();
+  // The filter's update with a job's result; the estimates given the poses in use.
+  void Finish(int64_t t_us, const std::vector<Rigid3d>& in_use, RefineResult* r);
+  struct Reset {
+    int camera;
+    Rigid3d pose;
+    Eigen::Matrix<double, 6, 6> cov;
+  };
 
   std::vector<Camera> cameras_;
   std::vector<Eigen::Vector3d> centres_;
@@ -161,6 +203,8 @@ class CalibRefiner {
   std::shared_ptr<RefineJob> job_;
   std::unique_ptr<RefineResult> result_;
   int jobs_ = 0;
+  DriftFilter filter_;
+  std::vector<Reset> resets_;  // made while a job was in flight
 };
 
 }  // namespace vsn
