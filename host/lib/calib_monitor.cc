@@ -363,6 +363,7 @@ void CalibMonitor::ApplyRefinement(const RefineResult& r, int64_t trigger, int64
     e.camera = c;
     e.correction_deg = st.correction_deg;
     e.correction_mm = st.correction_mm;
+    e.sd_deg = std::sqrt(std::max(cov.topLeftCorner<3, 3>().trace(), 0.0)) * 180 / M_PI;
     e.refined = true;
     history_.push_back(e);
     refinements_++;

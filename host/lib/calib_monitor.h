@@ -129,6 +129,7 @@ struct CalibEvent {
   int camera = 0;
   CalibState from = CalibState::kOk, to = CalibState::kOk;
   double correction_deg = 0, correction_mm = 0;  // with -> recovering, and refined
+  double sd_deg = 0;  // refined: the estimate's rotation sd (sqrt of the trace, given the others)
   bool refined =
       false;  // a continuous refinement's correction (from = to = ok), not a state change
 };

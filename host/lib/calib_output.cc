@@ -105,9 +105,11 @@ std::string CalibHistoryText(const CalibMonitor& monitor, int64_t t0_us) {
   for (const CalibEvent& e : monitor.history()) {
     if (e.refined) {
       std::snprintf(buf, sizeof buf,
-                    "  cam%d refined at trigger %lld (t %+.2f s), correction %.4f deg, %.2f mm\n",
+                    "  cam%d refined at trigger %lld (t %+.2f s), correction %.4f deg, %.2f mm "
+                    "(rotation sd %.4f deg)\n",
                     e.camera, static_cast<long long>(e.trigger),
-                    static_cast<double>(e.t_us - t0_us) * 1e-6, e.correction_deg, e.correction_mm);
+                    static_cast<double>(e.t_us - t0_us) * 1e-6, e.correction_deg, e.correction_mm,
+                    e.sd_deg);
       out += buf;
       continue;
     }
