@@ -188,6 +188,8 @@ soak: deps
 	@$(MAKE) --no-print-directory MODE=release all
 	@VSN_BIN=$(CURDIR)/$(BUILD)/bin VSN_LOAD_FRAMES=$$(($(SOAK_SECONDS) * 100)) \
 	  bash tests/host/test_load.sh
+	@VSN_BIN=$(CURDIR)/$(BUILD)/bin SOAK_SECONDS=$(SOAK_SECONDS) \
+	  bash tests/host/soak_calib_monitor.sh
 
 # libFuzzer targets (tests/fuzz/): `make fuzz` runs each for FUZZ_SECONDS.
 FUZZ_SECONDS ?= 120
