@@ -22,6 +22,7 @@ namespace vsn {
 
 namespace {
 
+constexpr double kGateChi2 = 30.66;  // chi^2(3) upper 1e-6 point
 constexpr double kGaugeWeight = 1e6;  // px per metre of constraint: 1 um costs 1 px
 
 // The 7 gauge constraints (calib_refine.h) on the centres C_i = -R_i^T t_i
@@ -484,7 +485,26 @@ void CalibRefiner::ResetCamera(int c, const Rigid3d& pose, const Eigen::Matrix<d
   if (in_flight_) resets_.push_back({c, pose, cov});
 }
 
-void CalibRefiner::Finish(int64_t t_us, const std::vector<Rigid3d>& in_use, RefineResult* r) {
+void CalibRefiner::Finish(int64_t t_us, const std::vector<Rigid3d>& in_use,
+                          const std::vector<int>& versions, RefineResult* r) {
+  // The innovation gate: a window that turns a camera beyond its prior
+  // (chi^2(3) at p = 1e-6; the innovation's covariance is below the prior's)
+  // is rejected, not taken into the filter (outlier blobs, a monitor's
+  // re-estimate that conflicts with the gauge).
+  if (r->ok && r->job) {
+    const RefineJob& job = *r->job;
+    for (size_t c = 0; c < r->active.size(); ++c) {
+      if (!r->active[c] || job.prior_cov.rows() < static_cast<int>(6 * c + 6)) continue;
+      const Eigen::Vector3d w = RefineTangent(job.poses[c], r->poses[c]).head<3>();
+      const Eigen::Matrix3d Pw = job.prior_cov.block<3, 3>(6 * c, 6 * c);
+      const Eigen::LDLT<Eigen::Matrix3d> l(Pw);
+      if (l.info() == Eigen::Success && w.dot(l.solve(w)) > kGateChi2) {
+        r->ok = false;
+        r->why = "cam" + std::to_string(c) + " turned beyond its prior: window rejected";
+        break;
+      }
+    }
+  }
   if (r->ok) {
     if (!filter_.Update(r->active, r->poses, r->joint_cov)) {
       r->ok = false;
@@ -501,24 +521,39 @@ void CalibRefiner::Finish(int64_t t_us, const std::vector<Rigid3d>& in_use, Refi
   r->filtered_poses = now.poses();
   r->filtered_cov.assign(M, Eigen::Matrix<double, 6, 6>::Zero());
   r->filtered_t_us = t_us;
+  // Conditioned only on the cameras the window solved whose pose the
+  // monitor has not replaced since (the others' poses in use are not the
+  // filter's business: a camera being recovered).
   const Eigen::MatrixXd P = now.PoseCovariance();
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(P);
-  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) {
-    r->ok = false;
-    r->why = "the filter's covariance is singular";
-    return;
-  }
-  const Eigen::MatrixXd L = ldlt.solve(Eigen::MatrixXd::Identity(6 * M, 6 * M));
-  Eigen::VectorXd d(6 * M);
+  std::vector<char> given(M, 0);
   for (int c = 0; c < M; ++c)
-    d.segment<6>(6 * c) = c < static_cast<int>(in_use.size())
-                              ? RefineTangent(now.poses()[c], in_use[c])
-                              : Eigen::Matrix<double, 6, 1>::Zero();
+    given[c] = c < static_cast<int>(r->active.size()) && r->active[c] &&
+               c < static_cast<int>(in_use.size()) &&
+               c < static_cast<int>(versions.size()) && c < static_cast<int>(r->versions.size()) &&
+               versions[c] == r->versions[c];
   for (int c = 0; c < M; ++c) {
-    const Eigen::Matrix<double, 6, 6> Lcc = 0.5 * (L.block<6, 6>(6 * c, 6 * c) +
-                                                   L.block<6, 6>(6 * c, 6 * c).transpose());
+    std::vector<int> idx;  // c first, then the others given
+    for (int k = 0; k < 6; ++k) idx.push_back(6 * c + k);
+    for (int o = 0; o < M; ++o)
+      if (o != c && given[o])
+        for (int k = 0; k < 6; ++k) idx.push_back(6 * o + k);
+    const int n = static_cast<int>(idx.size());
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(P(idx, idx));
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) {
+      r->ok = false;
+      r->why = "the filter's covariance is singular";
+      return;
+    }
+    const Eigen::MatrixXd L = ldlt.solve(Eigen::MatrixXd::Identity(n, n));
+    Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
+    for (int i = 6; i < n; i += 6) {
+      const int o = idx[i] / 6;
+      d.segment<6>(i) = RefineTangent(now.poses()[o], in_use[o]);
+    }
+    const Eigen::Matrix<double, 6, 6> Lcc =
+        0.5 * (L.topLeftCorner<6, 6>() + L.topLeftCorner<6, 6>().transpose());
     const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> lc(Lcc);
-    Eigen::Matrix<double, 6, 1> rhs = L.middleRows<6>(6 * c) * d - Lcc * d.segment<6>(6 * c);
+    const Eigen::Matrix<double, 6, 1> rhs = L.topRows<6>() * d;
     r->filtered_poses[c] = RefineStep(now.poses()[c], -lc.solve(rhs));
     r->filtered_cov[c] = lc.solve(Eigen::Matrix<double, 6, 6>::Identity());
   }
@@ -531,7 +566,7 @@ bool CalibRefiner::Step(int64_t trigger, int64_t t_us, const std::vector<Rigid3d
   if (in_flight_) {  // the job started period_s ago: its result now
     Join();
     in_flight_ = false;
-    Finish(t_us, poses, result_.get());
+    Finish(t_us, poses, versions, result_.get());
     *out = *result_;
     return true;
   }
@@ -581,7 +616,7 @@ bool CalibRefiner::Step(int64_t trigger, int64_t t_us, const std::vector<Rigid3d
   if (!opt_.threaded) {
     SolveRefineJob(*job_, opt_, result_.get());
     result_->job = job_;
-    Finish(t_us, poses, result_.get());
+    Finish(t_us, poses, versions, result_.get());
     *out = *result_;
     return true;
   }

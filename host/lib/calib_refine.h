@@ -184,7 +184,8 @@ class CalibRefiner {
   };
   void Join();
   // The filter's update with a job's result; the estimates given the poses in use.
-  void Finish(int64_t t_us, const std::vector<Rigid3d>& in_use, RefineResult* r);
+  void Finish(int64_t t_us, const std::vector<Rigid3d>& in_use, const std::vector<int>& versions,
+              RefineResult* r);
   struct Reset {
     int camera;
     Rigid3d pose;

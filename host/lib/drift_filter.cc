@@ -103,8 +103,6 @@ bool DriftFilter::Update(const std::vector<char>& active, const std::vector<Rigi
     for (int k = 0; k < 6; ++k) (active[c] ? a : u).push_back(6 * c + k);
   for (int k = 6 * M; k < 12 * M; ++k) u.push_back(k);
   if (a.empty()) return false;
-  std::vector<int> a_cov;  // the same in posterior_cov (6M)
-  for (int i : a) a_cov.push_back(i);
   const Eigen::MatrixXd Paa = P_(a, a);
   const Eigen::MatrixXd Pua = P_(u, a);
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(Paa);
@@ -117,7 +115,7 @@ bool DriftFilter::Update(const std::vector<char>& active, const std::vector<Rigi
     da.segment<6>(row) = RefineTangent(poses_[c], posterior[c]);
     row += 6;
   }
-  const Eigen::MatrixXd Paa_post = Symmetric(posterior_cov(a_cov, a_cov));
+  const Eigen::MatrixXd Paa_post = Symmetric(posterior_cov(a, a));
   const Eigen::VectorXd du = K * da;
   const Eigen::MatrixXd Puu = P_(u, u) - K * Pua.transpose() + K * Paa_post * K.transpose();
   const Eigen::MatrixXd Pua_post = K * Paa_post;
@@ -128,11 +126,8 @@ bool DriftFilter::Update(const std::vector<char>& active, const std::vector<Rigi
   P_ = Symmetric(P_);
   // The state: the window's poses as solved; the others' poses and every
   // velocity moved by the gain.
-  row = 0;
-  for (int c = 0; c < M; ++c) {
-    if (!active[c]) continue;
-    poses_[c] = posterior[c];
-  }
+  for (int c = 0; c < M; ++c)
+    if (active[c]) poses_[c] = posterior[c];
   for (size_t i = 0; i < u.size();) {
     const int k = u[i];
     if (k < 6 * M) {  // an inactive camera's pose: 6 consecutive entries

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The calibration monitor's false alarms over a long run without a bump
 # (issue 18; run by `make soak`, not by make test): SOAK_SECONDS (default 600)
-# of paper8 tracking at 100 Hz, a 5-marker body, 0.2 px noise, 1 spurious
-# blob per camera-frame, the preset's lost observations (0.5 % of the
+# of paper8 tracking at 100 Hz, a 5-marker body, 0.2 px noise, SOAK_SPURIOUS (1)
+# spurious blobs per camera-frame, the preset's lost observations (0.5 % of the
 # markers) and lost camera frames (0.2 %), through the release vsnsim and
 # vsncal track (the monitor on, and --refine-continuously). The threshold is
 # set for 1e-3 false alarms per camera-hour (vsncal track's default): the
@@ -11,10 +11,11 @@
 set -u
 BIN=${VSN_BIN:-build/bin}
 SECONDS_SIM=${SOAK_SECONDS:-600}
+SPURIOUS=${SOAK_SPURIOUS:-1}  # spurious blobs per camera-frame
 . "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" soak_calib_monitor
 frames=$((SECONDS_SIM * 100))
 start=$(date +%s)
-"$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames "$frames" --noise 0.2 --spurious 1 --seed 5 \
+"$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames "$frames" --noise 0.2 --spurious "$SPURIOUS" --seed 5 \
   --log "$T/soak.lcmlog" --out "$T/ds" --quiet >"$T/sim.txt" 2>&1
 check "vsnsim writes $SECONDS_SIM s of tracking" test -s "$T/soak.lcmlog"
 for mode in monitor refine; do

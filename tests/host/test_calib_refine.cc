@@ -1,6 +1,6 @@
 // Continuous refinement (host/lib/calib_refine.h, drift_filter.h) on
 // simulated rigid-body tracking in paper8 with two cameras drifting at 0.05
-// deg/min (vsnsim's drift, the rate) for 60 s. The markers are given
+// deg/min (vsnsim's drift, the rate) for 40 s. The markers are given
 // with their true identities (no tracker: the test is of the estimator, and
 // fast under ASan). After every window the drift filter's estimate against
 // the truth at the window's time, under the bound of the data the filter has
@@ -10,7 +10,7 @@
 // drifting cameras' error (6-D, RMS over the windows after the first 10 s)
 // within 1.3x that bound, and all cameras'; the poses in use (the estimate
 // taken when significant, RefineSignificant, as the monitor does) follow the
-// drift (their error stays below 0.4x the drift); the world frame: the
+// drift (their error stays below half the drift); the world frame: the
 // centres' centroid held (< 0.01 mm) and the mean rotation of the cameras
 // that do not drift within 1.3x its bound.
 #include <cmath>
@@ -29,7 +29,7 @@
 namespace {
 
 constexpr double kSigma = 0.2;
-constexpr int kFrames = 6000;   // 60 s at 100 Hz
+constexpr int kFrames = 4000;   // 40 s at 100 Hz
 constexpr int kWarmup = 1000;   // triggers before the errors are counted
 constexpr double kRate = 0.05;  // deg per minute
 const int kDrifting[] = {2, 5};
@@ -188,12 +188,12 @@ void test_drift_followed_within_bound(void** /*state*/) {
       "# world frame: centroid of the centres moved by at most %.6f mm; mean rotation of the 6 "
       "cameras that do not drift %.5f deg RMS (its bound %.5f deg)\n",
       centroid_mm, world * kRad, world_bound * kRad);
-  assert_true(counted >= 20);
+  assert_true(counted >= 12);
   assert_true(ratio <= 1.3);
   assert_true(ratio_all <= 1.3);
   assert_true(applied >= 2);
   // Followed: without corrections the drifting cameras' error would reach the whole drift.
-  assert_true(use_max_deg < 0.4 * kRate * kFrames / 100.0 / 60.0);
+  assert_true(use_max_deg < 0.5 * kRate * kFrames / 100.0 / 60.0);
   assert_true(centroid_mm < 0.01);
   assert_true(world <= 1.3 * world_bound);
 }

@@ -11,17 +11,21 @@
 # given the other cameras).
 set -u
 BIN=${VSN_BIN:-build/asan/bin}
+# The simulator and the run without the refinement (the control) on the
+# release binaries when there are (ASan time goes to the run under test).
+REL=${VSN_RELEASE_BIN:-$BIN}
+[ -x "$REL/vsncal" ] && [ -x "$REL/vsnsim" ] || REL=$BIN
 . "${VSN_ROOT:-$(cd "$(dirname "$0")/../.." && pwd)}/tests/tap_lib.sh" track_refine
 # check NAME "SHELL TEXT": the text evaluated (tap_lib.sh's check takes a command)
 check() { if eval "$2"; then ok "$1"; else notok "$1"; fi; }
 
-"$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames 4000 --noise 0.2 --drift 2:0.05 --drift 5:0.05 \
+"$REL/vsnsim" --preset paper8 --rigid-body 5 --frames 4000 --noise 0.2 --drift 2:0.05 --drift 5:0.05 \
   --log "$T/drift.lcmlog" --out "$T/ds" --quiet >"$T/sim.txt" 2>&1
 check "vsnsim --drift writes the log and the true poses" \
   "[ -s '$T/drift.lcmlog' ] && [ -s '$T/ds/camera_poses.csv' ]"
 
 mkdir -p "$T/plain"
-"$BIN/vsncal" track --calib "$T/ds/calibration.yaml" --log "$T/drift.lcmlog" \
+"$REL/vsncal" track --calib "$T/ds/calibration.yaml" --log "$T/drift.lcmlog" \
   --calib-dir "$T/plain" >"$T/plain.txt" 2>&1
 grep -E '^  cam[0-9]+ (ok|suspect|bumped|recovering) ->' "$T/plain.txt" | head -3 | sed 's/^/# without: /'
 check "without the refinement the monitor flags a drifting camera" \
