@@ -95,8 +95,8 @@ void test_drift_followed_within_bound(void** /*state*/) {
     refiner.Add(tf, all, t_us);
     vsn::RefineResult r;
     if (!refiner.Step(f.trigger, t_us, in_use, versions, kSigma, &r)) continue;
-    if (!r.ok) fail_msg("window at trigger %lld: %s", static_cast<long long>(f.trigger),
-                        r.why.c_str());
+    if (!r.ok)
+      fail_msg("window at trigger %lld: %s", static_cast<long long>(f.trigger), r.why.c_str());
     windows++;
     // The bound's recursion: the same window at the truth (the poses at the
     // window's time, the true points: the markers were given at the truth).
@@ -129,9 +129,10 @@ void test_drift_followed_within_bound(void** /*state*/) {
         in_use[c] = r.filtered_poses[c];
         (Drifting(c) ? applied : applied_still)++;
       }
-      const double e =
-          vsn::RefineTangent(vsn::sim::CameraPoseAt(scene, c, f.trigger), in_use[c]).head<3>().norm() *
-          kRad;
+      const double e = vsn::RefineTangent(vsn::sim::CameraPoseAt(scene, c, f.trigger), in_use[c])
+                           .head<3>()
+                           .norm() *
+                       kRad;
       if (f.trigger >= kWarmup) {
         if (Drifting(c))
           use_max_deg = std::max(use_max_deg, e);

@@ -317,8 +317,7 @@ void CalibMonitor::CommitPose(int c, int64_t trigger, int64_t t_us) {
     const Eigen::Vector3d t = cc.cam_from_world.translation;
     Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Identity();
     J.bottomLeftCorner<3, 3>() << 0, t.z(), -t.y(), -t.z(), 0, t.x(), t.y(), -t.x(), 0;
-    refiner_->ResetCamera(c, cc.cam_from_world,
-                          J * cams_status_[c].recovered_cov * J.transpose());
+    refiner_->ResetCamera(c, cc.cam_from_world, J * cams_status_[c].recovered_cov * J.transpose());
   }
   if (on_change) on_change(calib_, changed_, trigger, t_us);
   changed_.clear();

@@ -22,7 +22,7 @@ namespace vsn {
 
 namespace {
 
-constexpr double kGateChi2 = 30.66;  // chi^2(3) upper 1e-6 point
+constexpr double kGateChi2 = 30.66;   // chi^2(3) upper 1e-6 point
 constexpr double kGaugeWeight = 1e6;  // px per metre of constraint: 1 um costs 1 px
 
 // The 7 gauge constraints (calib_refine.h) on the centres C_i = -R_i^T t_i
@@ -139,9 +139,9 @@ Eigen::Matrix<double, 7, 1> Gauge(const std::vector<Eigen::Vector3d>& c0,
 // The job as a bundle problem: no reference camera, every marker a point.
 struct JobProblem {
   BundleState state;
-  std::vector<int> solved;      // the cameras solved (the job's active ones), in order
-  Eigen::MatrixXd prior_info;   // their prior's information (6 per camera, rad and m)
-  std::vector<int> gauge;  // cameras holding the gauge
+  std::vector<int> solved;     // the cameras solved (the job's active ones), in order
+  Eigen::MatrixXd prior_info;  // their prior's information (6 per camera, rad and m)
+  std::vector<int> gauge;      // cameras holding the gauge
   std::vector<Eigen::Vector3d> c0;
 };
 
@@ -222,9 +222,8 @@ bool BuildJob(const RefineJob& job, const CalibRefineOptions& options, JobProble
   } else {
     prior.setZero();
     for (int i = 0; i < n; ++i)
-      prior.block<6, 6>(6 * i, 6 * i) =
-          DriftFilter::TangentCovariance(job.poses[p->solved[i]], options.prior_deg * M_PI / 180,
-                                         options.prior_mm * 1e-3);
+      prior.block<6, 6>(6 * i, 6 * i) = DriftFilter::TangentCovariance(
+          job.poses[p->solved[i]], options.prior_deg * M_PI / 180, options.prior_mm * 1e-3);
   }
   const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (prior + prior.transpose()));
   if (llt.info() != Eigen::Success) {
@@ -259,9 +258,8 @@ bool Covariance(const JobProblem& p, double sigma, std::vector<Eigen::Matrix<dou
   for (int c : p.gauge) poses.push_back(st.cam_from_ref[c]);
   constexpr double kEps = 1e-6;
   for (size_t i = 0; i < p.gauge.size(); ++i) {
-    const int col =
-        6 * static_cast<int>(std::find(p.solved.begin(), p.solved.end(), p.gauge[i]) -
-                             p.solved.begin());
+    const int col = 6 * static_cast<int>(std::find(p.solved.begin(), p.solved.end(), p.gauge[i]) -
+                                         p.solved.begin());
     for (int j = 0; j < 6; ++j) {
       Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
       d[j] = kEps;
@@ -275,9 +273,8 @@ bool Covariance(const JobProblem& p, double sigma, std::vector<Eigen::Matrix<dou
   // space: robust when the prior already holds the gauge's directions (a
   // KKT system's pivots would then span too many orders of magnitude).
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(G, Eigen::ComputeFullV);
-  const int rank = static_cast<int>((svd.singularValues().array() >
-                                     1e-12 * std::max(svd.singularValues()(0), 1e-300))
-                                        .count());
+  const int rank = static_cast<int>(
+      (svd.singularValues().array() > 1e-12 * std::max(svd.singularValues()(0), 1e-300)).count());
   const Eigen::MatrixXd N = svd.matrixV().rightCols(dim - rank);
   const Eigen::MatrixXd A = N.transpose() * H * N;
   const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (A + A.transpose()));
@@ -528,9 +525,8 @@ void CalibRefiner::Finish(int64_t t_us, const std::vector<Rigid3d>& in_use,
   std::vector<char> given(M, 0);
   for (int c = 0; c < M; ++c)
     given[c] = c < static_cast<int>(r->active.size()) && r->active[c] &&
-               c < static_cast<int>(in_use.size()) &&
-               c < static_cast<int>(versions.size()) && c < static_cast<int>(r->versions.size()) &&
-               versions[c] == r->versions[c];
+               c < static_cast<int>(in_use.size()) && c < static_cast<int>(versions.size()) &&
+               c < static_cast<int>(r->versions.size()) && versions[c] == r->versions[c];
   for (int c = 0; c < M; ++c) {
     std::vector<int> idx;  // c first, then the others given
     for (int k = 0; k < 6; ++k) idx.push_back(6 * c + k);

@@ -124,7 +124,7 @@ struct RefineResult {
   std::vector<Rigid3d> filtered_poses;
   std::vector<Eigen::Matrix<double, 6, 6>> filtered_cov;
   int64_t filtered_t_us = 0;
-  std::vector<int> versions;                     // the job's
+  std::vector<int> versions;  // the job's
   int points = 0, observations = 0, iterations = 0;
   double rms_px = 0, seconds = 0;
   int64_t trigger = 0, t_us = 0;         // the job's

@@ -59,9 +59,7 @@ class DriftFilter {
 
   const std::vector<Rigid3d>& poses() const { return poses_; }
   Eigen::MatrixXd PoseCovariance() const { return P_.topLeftCorner(6 * n(), 6 * n()); }
-  Eigen::Matrix<double, 6, 6> CameraCovariance(int c) const {
-    return P_.block<6, 6>(6 * c, 6 * c);
-  }
+  Eigen::Matrix<double, 6, 6> CameraCovariance(int c) const { return P_.block<6, 6>(6 * c, 6 * c); }
   Eigen::Matrix<double, 6, 1> Velocity(int c) const { return v_.segment<6>(6 * c); }
 
   // A window's posterior of the cameras in `active` (the others' entries
