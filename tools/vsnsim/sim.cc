@@ -130,8 +130,15 @@ void MergeClose(double merge_px, std::vector<Proj>* projs) {
   *projs = out;
 }
 
+// x rounded to the nearest float, as an edge's float32 message carries it.
+// The float goes through memory: GCC 12's -O2 SLP vectorizer folded the
+// round trip of the two coordinates away, so the release simulator wrote
+// unrounded blobs (and its CSV differed from its own LCM log) while the -O1
+// ASan build rounded.
 double RoundToFloat(double x) {
-  return static_cast<double>(static_cast<float>(x));
+  float f = static_cast<float>(x);
+  __asm__ volatile("" : "+m"(f));
+  return static_cast<double>(f);
 }
 
 // Applies drops, noise, spurious blobs, float rounding, raster order and the
