@@ -313,12 +313,45 @@ void test_far_pair_wand_rigidity(void** /*state*/) {
   }
 }
 
+// The same pair on annex seed 1: with RANSAC seeds 5 and 9 the first 8 runs
+// all land in wrong basins (80.8 and 76.6 deg off, their wand lengths
+// inconsistent); the further runs, taken while no pose has consistent
+// lengths, find the right one (measured 1.12 and 0.56 deg).
+void test_far_pair_more_starts(void** /*state*/) {
+  vsn::sim::Scene scene;
+  vsn::sim::SimResult sim;
+  std::string err;
+  assert_true(vsn::sim::PresetScene("annex:seed=1", &scene, &err));
+  assert_true(vsn::sim::Simulate(scene, &sim, &err));
+  vsn::WandIdStats stats;
+  const vsn::WandObservations w = vsn::IdentifyWand(sim.dataset, vsn::WandIdOptions(), &stats);
+  const int a = 6, b = 12;
+  const vsn::Rigid3d truth = sim.truth.cam_from_world[b] * sim.truth.cam_from_world[a].Inverse();
+  auto degrees_off = [&](const vsn::PairwiseOptions& o) {
+    vsn::PairCalibration p;
+    if (!vsn::CalibratePair(sim.dataset.cameras, w, a, b, sim.dataset.wand, o, &p)) return 180.0;
+    return Eigen::AngleAxisd(p.b_from_a.rotation * truth.rotation.conjugate()).angle() * 180 / M_PI;
+  };
+  for (uint64_t seed : {5, 9}) {
+    vsn::PairwiseOptions o;
+    o.seed = seed;
+    const double now = degrees_off(o);
+    o.ransac_max_starts = o.ransac_starts;  // the 8 runs alone
+    const double eight = degrees_off(o);
+    std::printf("annex seed 1, pair 6-12, RANSAC seed %d: %.2f deg off (8 runs alone: %.2f deg)\n",
+                static_cast<int>(seed), now, eight);
+    assert_true(eight > 30.0);  // the failure is still there without the further runs
+    assert_true(now < 3.0);
+  }
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_noise_free_fisheye),   cmocka_unit_test(test_noise_free_pinhole),
       cmocka_unit_test(test_noisy_and_too_few),    cmocka_unit_test(test_all_pairs),
       cmocka_unit_test(test_two_marker_pair),      cmocka_unit_test(test_point_selection),
       cmocka_unit_test(test_selection_comparison), cmocka_unit_test(test_far_pair_wand_rigidity),
+      cmocka_unit_test(test_far_pair_more_starts),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

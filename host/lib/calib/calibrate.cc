@@ -12,6 +12,7 @@
 #include "host/lib/calib/pair_init.h"
 #include "host/lib/optim/frame_fit.h"
 #include "host/lib/calib/registration.h"
+#include "host/lib/estimators/projection_match.h"
 #include "host/lib/estimators/resection.h"
 #include "host/lib/optim/standardized_residuals.h"
 #include "host/lib/calib/pairwise.h"
@@ -520,8 +521,9 @@ void UpdateActivity(const CalibrateOptions& opt, BundleState* st) {
 }
 
 // Labels the blobs of cameras without a full view in an active frame by
-// projecting the frame's markers: a blob within `gate` px of exactly one
-// projected marker, nothing else near, becomes an observation of it.
+// projecting the frame's markers: a blob and a projected marker that are
+// each other's nearest, within `gate` px, with every runner-up farther by a
+// gate in squared distance (projection_match.h), become an observation.
 int LabelPartialViews(const BlobIndex& blobs, const std::vector<std::vector<char>>& has_full,
                       double gate, BundleState* st) {
   const int nm = static_cast<int>(st->offsets.size());
@@ -534,6 +536,9 @@ int LabelPartialViews(const BlobIndex& blobs, const std::vector<std::vector<char
     if (done[o.frame_index].empty()) done[o.frame_index].assign(m, 0);
     done[o.frame_index][o.camera] = 1;
   }
+  ProjectionMatchOptions match_options;
+  match_options.gate_px = gate;
+  match_options.margin_px = gate;
   std::vector<BundleObservation> extra;
   for (size_t f = 0; f < st->frames.size(); ++f) {
     if (!st->frames[f].active || st->frames[f].is_point) continue;
@@ -551,31 +556,17 @@ int LabelPartialViews(const BlobIndex& blobs, const std::vector<std::vector<char
           ok[k] = 1;
         }
       }
+      std::vector<Eigen::Vector2d> uv;
+      uv.reserve(e - b);
+      for (size_t i = b; i < e; ++i) uv.push_back(blobs[i].uv);
+      const std::vector<int> match = MatchProjections(proj, ok, uv, match_options);
       for (int k = 0; k < nm; ++k) {
-        if (!ok[k]) continue;
-        // Another marker projecting near: a merged blob would be ambiguous.
-        bool crowded = false;
-        for (int l = 0; l < nm; ++l)
-          if (l != k && ok[l] && (proj[l] - proj[k]).norm() < 3 * gate) crowded = true;
-        if (crowded) continue;
-        size_t best = e;
-        double d1 = 1e300, d2 = 1e300;
-        for (size_t i = b; i < e; ++i) {
-          const double d = (blobs[i].uv - proj[k]).norm();
-          if (d < d1) {
-            d2 = d1;
-            d1 = d;
-            best = i;
-          } else if (d < d2) {
-            d2 = d;
-          }
-        }
-        if (best == e || d1 >= gate || d2 < 2 * gate) continue;
+        if (match[k] < 0) continue;
         BundleObservation o;
         o.frame_index = static_cast<int>(f);
         o.camera = c;
         o.marker = k;
-        o.uv = blobs[best].uv;
+        o.uv = uv[match[k]];
         o.partial = true;
         extra.push_back(o);
         ++added;

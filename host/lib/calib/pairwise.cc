@@ -312,10 +312,22 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
   // infinite) is kept. The runs stop once a second one agrees with the best
   // (rotation within 2 deg, spread within 25 %) and both keep at least 90 %
   // of the frames: a wrong basin can recur, but it rejects a quarter of the
-  // frames or more (annex: 55-75 %); a clean pair costs two runs.
+  // frames or more (annex: 55-75 %); a clean pair costs two runs. When no
+  // run has found a pose with consistent lengths (median above
+  // ransac_good_spread), more seeds are tried: on annex seed 7 with other
+  // noise, pair 6-12's first 8 runs all landed in wrong basins (medians
+  // 0.69-1.07 or frames lost), the 11th found 0.14, camera 12 then ended
+  // 53 mm off instead of 440 mm.
   Candidate best;
   bool confirmed = false;
-  for (int start = 0; start < std::max(1, opt.ransac_starts) && !confirmed; ++start) {
+  const int starts = std::max(1, opt.ransac_starts);
+  auto more = [&](int start) {
+    if (start < starts) return true;
+    // no pose with consistent lengths yet (a far pair's RANSAC can land in
+    // the wrong basins only): further seeds, up to ransac_max_starts
+    return start < opt.ransac_max_starts && !(best.spread <= opt.ransac_good_spread);
+  };
+  for (int start = 0; !confirmed && more(start); ++start) {
     ro.seed = opt.seed + static_cast<uint64_t>(start) * 0x9e3779b97f4a7c15ULL;
     const RelativePoseResult rp = EstimateRelativePose(xa, xb, ro);
     if (!rp.ok) {

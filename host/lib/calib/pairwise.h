@@ -72,6 +72,8 @@ struct PairwiseOptions {
   int ransac_starts = 8;             // seeded RANSAC runs; the pose whose frames give the most
                                      // consistent wand lengths is kept (a far pair's epipolar
                                      // fit alone can prefer a pose tens of degrees off)
+  int ransac_max_starts = 32;        // ... up to this many while no run's median relative wand-
+  double ransac_good_spread = 0.2;   // length error is below this (right poses: 0.02-0.15)
   double length_tol = 0.01;  // frames whose scaled wand length is off by more (fraction) dropped
   int min_used_frames = 15;  // fewer frames left after RANSAC / length checks: not ok
   int ba_max_frames = 300;   // pairwise BA on at most this many of them (<= 0 or kAll:
