@@ -5,10 +5,14 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "host/lib/calib/wand_id.h"
 #include "tests/host/synth_rig.h"
+#include "tools/vsnsim/sim.h"
 
 #include "tests/cmocka_cxx.h"  // last
 
@@ -252,12 +256,51 @@ void test_triangle(void** /*state*/) {
 
 }  // namespace
 
+// Noisy centroids (paper8 at 2 px): the noise is estimated from the views
+// (the fixed tolerances cut them at about 4 sigma: a slight underestimate)
+// and the widened tolerances keep more of the whole-wand views, with the
+// labels still right.
+void test_noise_adapted_tolerances(void** /*state*/) {
+  vsn::sim::Scene scene;
+  vsn::sim::SimResult sim;
+  std::string err;
+  assert_true(vsn::sim::PresetScene("paper8:frames=400,noise=2.0", &scene, &err));
+  assert_true(vsn::sim::Simulate(scene, &sim, &err));
+  std::map<std::tuple<int64_t, int, int>, Eigen::Vector2d> truth;
+  for (const auto& b : sim.truth.blobs)
+    if (b.marker >= 0 && b.marker <= 2) truth[{b.frame, b.camera, b.marker}] = b.uv;
+  vsn::WandIdStats fixed_stats, adapted_stats;
+  const vsn::WandObservations fixed =
+      vsn::IdentifyWand(sim.dataset, vsn::WandIdOptions(), &fixed_stats);
+  double sigma = 0;
+  const vsn::WandObservations adapted =
+      vsn::IdentifyWandForNoise(sim.dataset, vsn::WandIdOptions(), &adapted_stats, &sigma);
+  int wrong = 0;
+  for (const auto& o : adapted.obs) {
+    const auto it = truth.find({o.frame, o.camera, o.marker});
+    if (it == truth.end() || (it->second - o.uv).norm() > 1e-3) ++wrong;
+  }
+  std::printf(
+      "sigma 2 px: estimated %.3f px; whole wand in %lld (fixed tolerances) and %lld "
+      "(widened) of %lld camera-frames; %d of %zu labels wrong\n",
+      sigma, static_cast<long long>(fixed_stats.identified),
+      static_cast<long long>(adapted_stats.identified),
+      static_cast<long long>(adapted_stats.camera_frames), wrong, adapted.obs.size());
+  assert_true(sigma > 1.6 && sigma < 2.2);
+  assert_true(adapted_stats.identified > 1.1 * fixed_stats.identified);
+  assert_true(wrong <= static_cast<int>(adapted.obs.size() / 100));
+  // at the design noise and below, nothing changes
+  vsn::WandIdOptions o;
+  const vsn::WandIdOptions same = vsn::WandIdOptionsForNoise(o, vsn::kWandIdDesignSigmaPx);
+  assert_true(same.collinearity_tol_px == o.collinearity_tol_px && same.ratio_tol == o.ratio_tol);
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_paper_fisheye),   cmocka_unit_test(test_wide_fisheye),
       cmocka_unit_test(test_pinhole),         cmocka_unit_test(test_dataset_and_stats),
       cmocka_unit_test(test_two_marker_wand), cmocka_unit_test(test_ambiguous_and_helpers),
-      cmocka_unit_test(test_triangle),
+      cmocka_unit_test(test_triangle),        cmocka_unit_test(test_noise_adapted_tolerances),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

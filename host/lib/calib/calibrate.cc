@@ -1451,11 +1451,16 @@ bool Calibrate(const Dataset& ds, const CalibrateOptions& opt, CalibrationResult
   *result = CalibrationResult();
   StageTimer timer(result, opt);
   // ---- 1. wand identification ----
-  const WandObservations views = IdentifyWand(ds, opt.wand_id, &result->wand_id_stats);
+  double id_sigma = 0;
+  const WandObservations views =
+      IdentifyWandForNoise(ds, opt.wand_id, &result->wand_id_stats, &id_sigma);
   if (opt.verbose)
-    std::fprintf(stderr, "calibrate: %lld of %lld camera-frames with the whole wand identified\n",
+    std::fprintf(stderr,
+                 "calibrate: %lld of %lld camera-frames with the whole wand identified "
+                 "(centroid noise %.2f px%s)\n",
                  static_cast<long long>(result->wand_id_stats.identified),
-                 static_cast<long long>(result->wand_id_stats.camera_frames));
+                 static_cast<long long>(result->wand_id_stats.camera_frames), id_sigma,
+                 id_sigma > kWandIdDesignSigmaPx ? ": tolerances widened" : "");
   timer.Done("wand identification");
   // ---- 2. pairwise calibration ----
   std::vector<PairCalibration> pairs;

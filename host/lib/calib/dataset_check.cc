@@ -280,7 +280,7 @@ class Checker {
       begin = end;
     }
     WandIdStats stats;
-    views_ = IdentifyWand(ds_, opt_.wand_id, &stats);
+    views_ = IdentifyWandForNoise(ds_, opt_.wand_id, &stats);
     for (const MarkerObservation& o : views_.obs)
       if (o.marker == 0) ++out_->full_wand_frames[o.camera];
     Line(

@@ -466,7 +466,7 @@ bool CalibrateUnsynchronized(const Dataset& ds, const CalibrateOptions& options,
   }
   UnsyncReport rep;
   WandIdStats stats;
-  const WandObservations views = IdentifyWand(ds, options.wand_id, &stats);
+  const WandObservations views = IdentifyWandForNoise(ds, options.wand_id, &stats);
   const std::vector<CameraTimes> cams = GatherTimes(ds, views);
   double a = 0, P = 0;
   FitLine(cams[ref], &a, &P);

@@ -296,4 +296,53 @@ std::vector<MarkerObservation> IdentifyTriangle(const Dataset& ds, const WandIdO
   return out;
 }
 
+double EstimateCentroidSigma(const Dataset& ds, const WandObservations& views) {
+  if (views.num_markers != 3) return 0;
+  std::vector<double> z;
+  const auto& o = views.obs;
+  for (size_t i = 0; i + 2 < o.size(); i += 3) {
+    if (o[i].frame != o[i + 2].frame || o[i].camera != o[i + 2].camera) return 0;  // not grouped
+    if (o[i].camera < 0 || o[i].camera >= static_cast<int>(ds.cameras.size())) continue;
+    const Camera& cam = ds.cameras[o[i].camera];
+    const auto a = cam.CamFromImg(o[i].uv), b = cam.CamFromImg(o[i + 1].uv),
+               c = cam.CamFromImg(o[i + 2].uv);
+    if (!a || !b || !c) continue;
+    double t = 0;
+    const double dev = BearingLineDeviation(*a, *c, *b, &t);
+    if (dev < 0) continue;
+    z.push_back(dev * cam.MeanFocal() / std::sqrt(1.0 + t * t + (1.0 - t) * (1.0 - t)));
+  }
+  if (z.size() < 50) return 0;
+  std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+  return 1.4826 * z[z.size() / 2];
+}
+
+WandIdOptions WandIdOptionsForNoise(const WandIdOptions& opt, double sigma_px) {
+  WandIdOptions out = opt;
+  if (!(sigma_px > kWandIdDesignSigmaPx)) return out;
+  const double k = sigma_px / kWandIdDesignSigmaPx;
+  out.collinearity_tol_px *= k;
+  out.collinearity_rel_tol = std::min(0.35, opt.collinearity_rel_tol * k);
+  out.ratio_tol *= k;
+  return out;
+}
+
+WandObservations IdentifyWandForNoise(const Dataset& ds, const WandIdOptions& opt,
+                                      WandIdStats* stats, double* sigma_px) {
+  WandIdStats first;
+  WandObservations views = IdentifyWand(ds, opt, &first);
+  // the views the fixed tolerances keep are cut at about 4 sigma: a slight
+  // underestimate, refined once on the widened identification
+  double sigma = EstimateCentroidSigma(ds, views);
+  if (sigma > kWandIdDesignSigmaPx) {
+    views = IdentifyWand(ds, WandIdOptionsForNoise(opt, sigma), nullptr);
+    sigma = std::max(sigma, EstimateCentroidSigma(ds, views));
+    first = WandIdStats();
+    views = IdentifyWand(ds, WandIdOptionsForNoise(opt, sigma), &first);
+  }
+  if (stats) *stats = first;
+  if (sigma_px) *sigma_px = sigma;
+  return views;
+}
+
 }  // namespace vsn

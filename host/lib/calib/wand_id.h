@@ -103,6 +103,27 @@ bool IdentifyWandInView(const Camera& cam, const std::vector<Eigen::Vector2d>& b
 // (frame, camera, marker). stats (optional) counts the outcomes.
 WandObservations IdentifyWand(const Dataset& ds, const WandIdOptions& opt, WandIdStats* stats);
 
+// The blobs' centroid noise (px per coordinate) estimated from identified
+// 3-marker views: the middle marker's distance from the outer two's line,
+// divided by its standard deviation in units of the noise, sqrt(1 + t^2 +
+// (1 - t)^2) at fraction t, robustly (1.4826 x the median). 0 with fewer than
+// 50 such views or a 2-marker wand (its views carry no such test).
+double EstimateCentroidSigma(const Dataset& ds, const WandObservations& views);
+
+// The tolerances of `opt` (collinearity, its relative form, the spacing
+// ratio) are set for centroid noise up to kWandIdDesignSigmaPx: for noisier
+// blobs they widen in proportion, so that the identification keeps the same
+// share of the views; `opt` unchanged at or below it.
+inline constexpr double kWandIdDesignSigmaPx = 1.2;
+WandIdOptions WandIdOptionsForNoise(const WandIdOptions& opt, double sigma_px);
+
+// IdentifyWand, then, when EstimateCentroidSigma of its views is above
+// kWandIdDesignSigmaPx, again with WandIdOptionsForNoise (at 2 px the fixed
+// tolerances kept 63 % of paper8's whole-wand views). *sigma_px (optional):
+// the estimate, 0 when none.
+WandObservations IdentifyWandForNoise(const Dataset& ds, const WandIdOptions& opt,
+                                      WandIdStats* stats, double* sigma_px = nullptr);
+
 // The floor triangle in one camera-frame: blob_index_of_marker in the order of
 // tri.names (E, F, G, D).
 bool IdentifyTriangleInView(const Camera& cam, const std::vector<Eigen::Vector2d>& blobs,
