@@ -423,10 +423,10 @@ int RunTrackCommand(int argc, char** argv) {
   if (!quiet && monitor) {
     std::printf(
         "calibration: sigma %.3f px, designed false alarms %g per camera-hour (h %.1f, "
-        "%.1f), %zu state changes, %zu new calibration files%s\n",
+        "%.1f, %.1f), %zu state changes, %zu new calibration files%s\n",
         monitor->sigma_px(), monitor->options().false_alarms_per_hour, monitor->threshold_offset(),
-        monitor->threshold_scale(), monitor->history().size(), written.size(),
-        written.empty() ? "" : ":");
+        monitor->threshold_scale(), monitor->threshold_outlier(), monitor->history().size(),
+        written.size(), written.empty() ? "" : ":");
     for (const std::string& w : written) std::printf("  %s\n", w.c_str());
     if (monitor->refiner())
       std::printf("refinement: %d windows solved, %d camera corrections\n",

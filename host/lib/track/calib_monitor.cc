@@ -13,7 +13,9 @@ namespace vsn {
 
 namespace {
 
-constexpr double kClip = 4.0;  // whitened residuals are clipped to this norm
+constexpr double kGate = 4.0;  // |w| beyond this: an outlier (w clipped to it)
+const double kGateTail = std::exp(-0.5 * kGate * kGate);  // P(|w| > kGate | H0) = e^-8
+constexpr double kStrayTauS = 60;  // the stray blobs' counts are forgotten with this (s)
 // Decisions at the end of suspect / recovering: p = 1e-6 per test.
 const double kOffsetChi2 = 2 * std::log(1e6);  // chi^2(2) upper 1e-6 point
 constexpr double kScaleZ = 4.75;               // normal upper 1e-6 point
@@ -57,8 +59,9 @@ CalibMonitor::CalibMonitor(Tracker* tracker, const CalibrationResult& calib,
   sigma_ = opt_.sigma_px > 0 ? opt_.sigma_px : (calib.sigma_px > 0 ? calib.sigma_px : 0.0);
   const double arl0 =
       3600.0 * std::max(opt_.fps, 1.0) / std::max(opt_.false_alarms_per_hour, 1e-12);
-  h_offset_ = std::log(2 * arl0);
-  h_scale_ = std::log(2.0 * kMaxSamples * arl0);
+  h_offset_ = std::log(3 * arl0);
+  h_scale_ = std::log(3.0 * kMaxSamples * arl0);
+  h_outlier_ = h_scale_;
   pose_version_.assign(M, 0);
   if (opt_.refine_continuously) {
     std::vector<Camera> cams;
@@ -83,9 +86,11 @@ bool CalibMonitor::Whiten(int c, const Eigen::Vector3d& X, const Eigen::Matrix3d
   if (llt.info() != Eigen::Success) return false;
   Eigen::Vector2d w = llt.matrixL().solve(r) / (sigma_ > 0 ? sigma_ : 1.0);
   if (!w.allFinite()) return false;
-  if (sigma_ > 0 && w.norm() > kClip) w *= kClip / w.norm();
+  s->outlier = sigma_ > 0 && w.norm() > kGate;
+  if (s->outlier) w *= kGate / w.norm();
   s->r = r;
   s->w = w;
+  s->found = true;
   return true;
 }
 
@@ -125,6 +130,7 @@ void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<u
     Eigen::Vector2d p;
     if (tracker_->Project(c, m.position, &p)) proj.push_back(p - shift);
   }
+  CountStray(c, proj, uv[c]);
   std::vector<PointObservation> obs;
   std::vector<int> kept;
   // The leave-one-out triangulations are the cost: at most max_loo per
@@ -134,14 +140,13 @@ void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<u
   const size_t first = nm ? static_cast<size_t>(frame.trigger + c) % nm : 0;
   for (size_t mi = 0; mi < nm; ++mi) {
     const TrackedMarker& m = frame.markers[(first + mi) % nm];
-    if (static_cast<int>(out->size()) >= kMaxSamples && !pairs) break;
+    const bool full = static_cast<int>(out->size()) >= kMaxSamples;  // attempts in the tests
+    if (full && !pairs) break;
     const auto it = std::find(m.cameras.begin(), m.cameras.end(), c);
     Sample s;
     if (it != m.cameras.end()) {
       // c took part: the point again without it.
-      if (m.cameras.size() < 3 || loo >= max_loo ||
-          (static_cast<int>(out->size()) >= kMaxSamples && !pairs))
-        continue;
+      if (m.cameras.size() < 3 || loo >= max_loo || (full && !pairs)) continue;
       loo++;
       obs.clear();
       for (size_t k = 0; k < m.cameras.size(); ++k) {
@@ -158,20 +163,68 @@ void CalibMonitor::Residuals(int c, const TrackFrame& frame, const std::vector<u
       if (!tracker_->Triangulate(obs, &X, &rms, &cov, &kept)) continue;
       const Eigen::Vector2d& uvc = m.uv[it - m.cameras.begin()];
       if (pairs) pairs->push_back({X, uvc, cov});
-      if (static_cast<int>(out->size()) < kMaxSamples && Whiten(c, X, cov, uvc, &s))
-        out->push_back(s);
+      if (!full && Whiten(c, X, cov, uvc, &s)) out->push_back(s);
       continue;
     }
-    // c did not take part: its blob near the point's projection.
+    // c did not take part: its blob near the point's projection (an attempt
+    // whether or not one is found).
     if (m.cameras.size() < 2) continue;
     Eigen::Vector2d p;
     if (!tracker_->Project(c, m.position, &p)) continue;
     const int b = NearestBlob(c, p - shift, uv[c], proj);
-    if (b < 0) continue;
-    if (pairs) pairs->push_back({m.position, uv[c][b], m.cov_per_px2});
-    if (static_cast<int>(out->size()) < kMaxSamples &&
-        Whiten(c, m.position, m.cov_per_px2, uv[c][b], &s))
-      out->push_back(s);
+    if (b >= 0 && pairs) pairs->push_back({m.position, uv[c][b], m.cov_per_px2});
+    if (full) continue;
+    if (b < 0 || !Whiten(c, m.position, m.cov_per_px2, uv[c][b], &s)) s = Sample();
+    out->push_back(s);
+  }
+}
+
+void CalibMonitor::CountStray(int c, const std::vector<Eigen::Vector2d>& proj,
+                              const std::vector<Eigen::Vector2d>& blobs) {
+  // The blobs no marker can explain, over the image outside the markers'
+  // search discs: the spurious blobs' density (see the header).
+  Cam& k = cams_[c];
+  const Camera& camera = tracker_->camera(c);
+  const double R2 = opt_.search_gate_px * opt_.search_gate_px;
+  const double image = static_cast<double>(camera.width) * camera.height;
+  if (!(image > 0)) return;
+  int stray = 0;
+  for (const Eigen::Vector2d& b : blobs) {
+    bool near = false;
+    for (const Eigen::Vector2d& p : proj)
+      if ((b - p).squaredNorm() < R2) {
+        near = true;
+        break;
+      }
+    stray += near ? 0 : 1;
+  }
+  const double area = std::max(0.5 * image, image - static_cast<double>(proj.size()) * M_PI * R2);
+  const double keep = std::exp(-1.0 / (kStrayTauS * std::max(opt_.fps, 1.0)));
+  k.stray = keep * k.stray + stray;
+  k.stray_area = keep * k.stray_area + area;
+}
+
+double CalibMonitor::OutlierP0(const Cam& k) const {
+  // Poisson upper bound of the stray density (about 3 sd), then the chance
+  // that one falls within the search gate of a projection.
+  if (!(k.stray_area > 0)) return 1.0;
+  const double lambda = (k.stray + 3 * std::sqrt(k.stray) + 3) / k.stray_area;
+  return std::min(1.0, kGateTail + lambda * M_PI * opt_.search_gate_px * opt_.search_gate_px);
+}
+
+void CalibMonitor::Accumulate(Cam* k, const std::vector<Sample>& samples) {
+  for (const Sample& s : samples) {
+    k->attempts++;
+    if (!s.found) continue;
+    k->n_found++;
+    k->sum_r += s.r;
+    if (s.outlier) {
+      k->outliers++;
+      continue;
+    }
+    k->n++;
+    k->sum_w += s.w;
+    k->sum_w2 += s.w.squaredNorm();
   }
 }
 
@@ -191,9 +244,18 @@ void CalibMonitor::AddPairs(Cam* k, const std::vector<Pair>& pairs) {
 }
 
 bool CalibMonitor::Significant(const Cam& k) const {
-  if (k.n <= 0) return false;
-  const double N = static_cast<double>(k.n);
-  return k.sum_w.squaredNorm() / N > kOffsetChi2 || (k.sum_w2 - 2 * N) / std::sqrt(4 * N) > kScaleZ;
+  if (k.n > 0) {
+    const double N = static_cast<double>(k.n);
+    if (k.sum_w.squaredNorm() / N > kOffsetChi2 || (k.sum_w2 - 2 * N) / std::sqrt(4 * N) > kScaleZ)
+      return true;
+  }
+  // The outliers: P(Binomial(A, p0) >= O) <= exp(-A KL(O/A || p0)) (Chernoff).
+  if (k.attempts <= 0 || k.outliers <= 0) return false;
+  const double A = static_cast<double>(k.attempts), q = static_cast<double>(k.outliers) / A;
+  const double p0 = OutlierP0(k);
+  if (!(q > p0) || p0 >= 1) return false;
+  const double kl = q * std::log(q / p0) + (q < 1 ? (1 - q) * std::log((1 - q) / (1 - p0)) : 0.0);
+  return A * kl > std::log(1e6);
 }
 
 void CalibMonitor::SetState(int c, CalibState s, int64_t trigger, int64_t t_us) {
@@ -213,11 +275,11 @@ void CalibMonitor::SetState(int c, CalibState s, int64_t trigger, int64_t t_us) 
   st.state_since_us = t_us;
   st.state_since_trigger = trigger;
   Cam& k = cams_[c];
-  k.n = 0;
+  k.n = k.n_found = k.attempts = k.outliers = 0;
   k.sum_w.setZero();
   k.sum_r.setZero();
   k.sum_w2 = 0;
-  if (s == CalibState::kOk) st.cusum_offset = st.cusum_scale = 0;
+  if (s == CalibState::kOk) st.cusum_offset = st.cusum_scale = st.cusum_outlier = 0;
 }
 
 void CalibMonitor::Learn(const std::vector<double>& q) {
@@ -355,7 +417,8 @@ void CalibMonitor::ApplyRefinement(const RefineResult& r, int64_t trigger, int64
     cc.position_std = (J * cov * J.transpose()).diagonal().cwiseMax(0).cwiseSqrt();
     st.correction_deg = d.head<3>().norm() * 180 / M_PI;
     st.correction_mm = (pose.Center() - old.Center()).norm() * 1000;
-    st.cusum_offset = st.cusum_scale = 0;  // its residuals so far were against the old pose
+    // Its residuals so far were against the old pose.
+    st.cusum_offset = st.cusum_scale = st.cusum_outlier = 0;
     CalibEvent e;
     e.trigger = trigger;
     e.t_us = t_us;
@@ -402,6 +465,7 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
     // The window of the reported statistics.
     WindowFrame wf{trigger, 0, Eigen::Vector2d::Zero(), 0};
     for (const Sample& s : samples) {
+      if (!s.found) continue;
       wf.n++;
       wf.sum_r += s.r;
       wf.sum_r2 += s.r.squaredNorm();
@@ -420,17 +484,11 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
     st.offset_px = n ? st.offset.norm() : -1;
 
     if (sigma_ <= 0) {  // learning sigma: the residuals' q with sigma = 1
-      for (const Sample& s : samples) learn_q_.push_back(s.w.squaredNorm());
+      for (const Sample& s : samples)
+        if (s.found) learn_q_.push_back(s.w.squaredNorm());
       continue;
     }
-    const auto accumulate = [&]() {
-      for (const Sample& s : samples) {
-        k.n++;
-        k.sum_w += s.w;
-        k.sum_r += s.r;
-        k.sum_w2 += s.w.squaredNorm();
-      }
-    };
+    st.outlier_p0 = OutlierP0(k);
     const int64_t since = trigger - st.state_since_trigger;
     switch (st.state) {
       case CalibState::kOk: {
@@ -447,20 +505,33 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
           }
         }
         if (samples.empty()) break;
+        // The inliers' Gaussian tests; every attempt in the outlier test.
+        const double p0 = st.outlier_p0, p1 = opt_.design_outlier_rate;
+        const bool outlier_test = p0 < p1;
+        const double l_out = outlier_test ? std::log(p1 / p0) : 0.0;
+        const double l_in = outlier_test ? std::log((1 - p1) / (1 - p0)) : 0.0;
         Eigen::Vector2d sw = Eigen::Vector2d::Zero();
+        int inliers = 0;
         for (const Sample& s : samples) {
+          if (outlier_test)
+            st.cusum_outlier = std::max(0.0, st.cusum_outlier + (s.outlier ? l_out : l_in));
+          if (!s.found || s.outlier) continue;
+          inliers++;
           sw += s.w;
           st.cusum_scale =
               std::max(0.0, st.cusum_scale + Llr(0.5 * s.w.squaredNorm(), opt_.design_theta));
         }
-        const double y = sw.squaredNorm() / static_cast<double>(samples.size());
-        st.cusum_offset = std::max(0.0, st.cusum_offset + Llr(0.5 * y, opt_.design_theta));
-        const double score = std::max(st.cusum_offset / h_offset_, st.cusum_scale / h_scale_);
+        if (inliers > 0) {
+          const double y = sw.squaredNorm() / inliers;
+          st.cusum_offset = std::max(0.0, st.cusum_offset + Llr(0.5 * y, opt_.design_theta));
+        }
+        const double score = std::max({st.cusum_offset / h_offset_, st.cusum_scale / h_scale_,
+                                       st.cusum_outlier / h_outlier_});
         if (score >= 1 && k.settle_until > trigger) {
           // Settling after a recovery: the pose is refitted on the pairs so
           // far (more of the image than at the recovery), not flagged again.
           if (Recover(c, true)) CommitPose(c, trigger, t_us);
-          st.cusum_offset = st.cusum_scale = 0;
+          st.cusum_offset = st.cusum_scale = st.cusum_outlier = 0;
           changed = true;
           break;
         }
@@ -472,10 +543,11 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
         break;
       }
       case CalibState::kSuspect:
-        accumulate();
-        if (since >= std::llround(opt_.confirm_s * fps) && k.n >= kMinDecisionSamples) {
+        Accumulate(&k, samples);
+        if (since >= std::llround(opt_.confirm_s * fps) && k.attempts >= kMinDecisionSamples) {
           if (Significant(k)) {
-            k.shift = k.sum_r / static_cast<double>(k.n);
+            k.shift = k.n_found ? Eigen::Vector2d(k.sum_r / static_cast<double>(k.n_found))
+                                : Eigen::Vector2d::Zero();
             k.pairs.clear();
             k.seen = 0;
             k.base = tracker_->pose(c);
@@ -496,12 +568,13 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
         }
         break;
       case CalibState::kRecovering:
-        accumulate();
+        Accumulate(&k, samples);
         AddPairs(&k, new_pairs);
-        if (since >= std::llround(opt_.verify_s * fps) && k.n >= kMinDecisionSamples) {
+        if (since >= std::llround(opt_.verify_s * fps) && k.attempts >= kMinDecisionSamples) {
           if (Significant(k)) {
             // Still off: back to collecting (the pairs so far stay: the camera has not moved).
-            k.shift = k.sum_r / static_cast<double>(k.n);
+            k.shift = k.n_found ? Eigen::Vector2d(k.sum_r / static_cast<double>(k.n_found))
+                                : Eigen::Vector2d::Zero();
             SetState(c, CalibState::kBumped, trigger, t_us);
           } else {
             Recover(c, true);  // the final fit on all the pairs (else the verified pose stands)
@@ -524,16 +597,11 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
   if (alarm >= 0) {
     for (int c = 0; c < M; ++c)
       if (cams_status_[c].state == CalibState::kOk && c != alarm)
-        cams_status_[c].cusum_offset = cams_status_[c].cusum_scale = 0;
+        cams_status_[c].cusum_offset = cams_status_[c].cusum_scale = cams_status_[c].cusum_outlier =
+            0;
     tracker_->SetCameraEnabled(alarm, false);
     SetState(alarm, CalibState::kSuspect, trigger, t_us);
-    Cam& k = cams_[alarm];
-    for (const Sample& s : alarm_samples) {
-      k.n++;
-      k.sum_w += s.w;
-      k.sum_r += s.r;
-      k.sum_w2 += s.w.squaredNorm();
-    }
+    Accumulate(&cams_[alarm], alarm_samples);
     changed = true;
   }
   if (sigma_ <= 0) {

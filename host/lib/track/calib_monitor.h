@@ -16,36 +16,60 @@
 // (J: the projection's Jacobian with respect to the point, Sigma: the
 // leave-one-out point's covariance per px^2, sigma: the calibration's
 // per-coordinate sigma_px), so w = L^-1 r / sigma (S = L L^T) is N(0, I).
-// Each w is clipped to norm <= 4 (a mismatched blob cannot fire the test on
-// its own; under H0 P(|w| > 4) = e^-8).
 //
-// Sequential test (two CUSUMs per camera, Page's test on log-likelihood
-// ratios). Offset: per frame with n samples, y = |sum w|^2 / n is chi^2(2)
+// Outliers. An association is an attempt: a leave-one-out residual, or a
+// marker projecting into c's image searched for a blob (found or not); at
+// most kMaxSamples attempts per camera and frame enter the tests. A found
+// blob with |w| > 4 (the gate; P = e^-8 under H0) is an outlier: it enters
+// neither Gaussian test (those see w truncated at the gate) but the outlier
+// test. A spurious blob (a reflection, a marker not triangulated) is
+// associated only when it falls within search_gate_px R of a projection (the
+// tracker's own gates are smaller): with spurious blobs spread over the image
+// at lambda per px^2 that happens with probability <= lambda pi R^2 per
+// attempt, whatever the markers do. lambda is measured per camera: the blobs
+// farther than R from every marker's projection, over the image area outside
+// those discs, counts forgotten with a 60 s time constant, taken at the
+// Poisson upper bound (K + 3 sqrt(K) + 3) / area. So under H0 an attempt is
+// an outlier with probability <= p0 = e^-8 + lambda pi R^2 (about 0.01 at 1
+// spurious blob per camera-frame in a 640x480 image, R = 30 px).
+//
+// Sequential tests (three CUSUMs per camera, Page's test on log-likelihood
+// ratios). Offset: per frame with n inliers, y = |sum w|^2 / n is chi^2(2)
 // under H0, i.e. y/2 ~ Exp(1); the CUSUM S = max(0, S + l(y)) with the exact
 // log-likelihood ratio l = -ln(theta) + (y/2)(1 - 1/theta) of Exp(theta)
 // against Exp(1) (theta = design_theta: a frame mean offset whose y is
-// theta times its in-control mean). Scale: the same on every sample's
+// theta times its in-control mean). Scale: the same on every inlier's
 // |w|^2 / 2 (a rotation about the optical axis raises the RMS without a mean
-// offset). Threshold: for a CUSUM of exact log-likelihood ratios Wald's
-// inequality gives P(one cycle crosses h | H0) <= e^-h, so the mean run
-// length to a false alarm is ARL0 >= e^h (Lorden 1971; Siegmund's corrected
-// approximation ARL0 ~ e^(h + 1.166 ...) is larger still, so this h is
-// conservative). h = ln(2 ARL0) for the offset test (ARL0 in frames, half
-// the budget) and ln(2 k ARL0) for the scale test (k <= kMaxSamples samples
-// per frame), with ARL0 = 3600 fps / false_alarms_per_hour. Clipping only
-// lowers the ratios, so the bound holds. At the defaults (1e-3 per camera and
-// hour at 100 Hz) h = 20.4 and 22.5.
+// offset). Outliers: per attempt the log-likelihood ratio of Bernoulli(p1)
+// against Bernoulli(p0), ln(p1/p0) for an outlier and ln((1-p1)/(1-p0))
+// otherwise (p1 = design_outlier_rate: most associations of a camera moved
+// by more than the gate are outliers). Threshold: for a CUSUM of increments
+// with E[e^l | past] <= 1 under H0 Wald's inequality gives P(one cycle
+// crosses h | H0) <= e^-h, so the mean run length to a false alarm is ARL0
+// >= e^h (Lorden 1971; Siegmund's corrected approximation ARL0 ~ e^(h +
+// 1.166 ...) is larger still, so this h is conservative). h = ln(3 ARL0) for
+// the offset test (ARL0 in frames, a third of the budget) and ln(3 k ARL0)
+// for the scale and outlier tests (k <= kMaxSamples steps per frame), with
+// ARL0 = 3600 fps / false_alarms_per_hour. The bound holds for the inliers
+// truncated at the gate (scale: E[e^l] = (1 - e^(-c/theta)) / (1 - e^-c) =
+// 0.86 for |w|^2/2 truncated at c = 8; a spurious blob inside the gate,
+// probability ~ lambda pi (4 sigma)^2 |S|^1/2 ~ 1e-5 per attempt, adds at most
+// that times e^4.6) and for the outlier test as long as the outlier rate is
+// <= p0. At the defaults (1e-3 per camera and hour at 100 Hz) h = 20.8, 22.9
+// and 22.9.
 //
 // States. ok -> suspect when a CUSUM crosses h (of the cameras crossing in
 // one frame the one furthest above its h: a moved camera biases the points it
 // is in, and so the others' residuals; theirs restart). A suspect camera is
 // excluded from matching and triangulation at once (Tracker::
 // SetCameraEnabled) until it is ok again. suspect: after confirm_s of
-// samples the window since the alarm is tested at p = 1e-6 (mean offset:
-// |sum w|^2 / N > 2 ln 1e6; RMS: (sum |w|^2 - 2N) / sqrt(4N) > 4.75): either
-// significant -> bumped, else back to ok (a transient). bumped: its
-// blobs are paired with the projections of the markers the others fix,
-// shifted by the alarm window's mean offset; after collect_s with
+// attempts the window since the alarm is tested at p = 1e-6 (on its N
+// inliers, mean offset: |sum w|^2 / N > 2 ln 1e6; RMS: (sum |w|^2 - 2N) /
+// sqrt(4N) > 4.75; on its A attempts with O outliers: the Chernoff bound
+// of P(Binomial(A, p0) >= O) below 1e-6): any significant -> bumped, else
+// back to ok (a transient). bumped: its blobs are paired with the
+// projections of the markers the others fix, shifted by the alarm window's
+// mean offset (of every blob found, outliers too); after collect_s with
 // >= min_resection_points pairs the camera is re-estimated (ResectCamera,
 // then RefineCameraPose with its 6x6 covariance, host/lib/estimators/resection.h) and
 // set in the tracker (still excluded) -> recovering. recovering: pairs are
@@ -86,7 +110,8 @@ struct CalibMonitorOptions {
                         // that is 0 too, learnt from the first learn_s (pooled over cameras)
   double fps = 100;     // trigger rate the false-alarm rate is stated at
   double false_alarms_per_hour = 1e-3;  // designed, per camera (ARL0 = 3600 fps / this)
-  double design_theta = 4.0;            // the CUSUMs' alternative (see above)
+  double design_theta = 4.0;            // the Gaussian CUSUMs' alternative (see above)
+  double design_outlier_rate = 0.5;     // the outlier CUSUM's alternative p1 (see above)
   double window_s = 1.0;                // sliding window of the reported RMS and offset
   double confirm_s = 0.5;               // suspect: samples gathered before the decision
   double collect_s = 1.0;               // bumped: pairs gathered before the re-estimation
@@ -110,7 +135,8 @@ struct CameraCalibStatus {
   double offset_px = -1;  // length of the window's mean residual (px)
   Eigen::Vector2d offset = Eigen::Vector2d::Zero();
   int samples = 0;  // in the window
-  double cusum_offset = 0, cusum_scale = 0;
+  double cusum_offset = 0, cusum_scale = 0, cusum_outlier = 0;
+  double outlier_p0 = 0;  // the outlier test's bound of the H0 rate now (see above)
   double correction_deg = 0, correction_mm = 0;  // the last correction's size
   int64_t state_since_us = 0, state_since_trigger = 0;
   int recoveries = 0;
@@ -164,6 +190,7 @@ class CalibMonitor {
   double sigma_px() const { return sigma_; }
   double threshold_offset() const { return h_offset_; }
   double threshold_scale() const { return h_scale_; }
+  double threshold_outlier() const { return h_outlier_; }
   int generation() const { return generation_; }
   const CalibMonitorOptions& options() const { return opt_; }
   const CalibRefiner* refiner() const { return refiner_.get(); }
@@ -171,12 +198,15 @@ class CalibMonitor {
   // The refinement's results as they were applied (for tests and reports).
   std::function<void(const RefineResult&)> on_refine;
 
-  static constexpr int kMaxSamples = 8;  // residuals per camera and frame in the tests
+  static constexpr int kMaxSamples = 8;  // attempts per camera and frame in the tests
 
  private:
+  // One attempt: whether a blob was found, its r (px) and w (whitened,
+  // clipped to the gate), and whether it is beyond the gate.
   struct Sample {
-    Eigen::Vector2d r;  // px
-    Eigen::Vector2d w;  // whitened, clipped
+    Eigen::Vector2d r = Eigen::Vector2d::Zero();
+    Eigen::Vector2d w = Eigen::Vector2d::Zero();
+    bool found = false, outlier = false;
   };
   struct Pair {
     Eigen::Vector3d X;
@@ -191,10 +221,14 @@ class CalibMonitor {
   };
   struct Cam {
     std::vector<WindowFrame> window;  // oldest first
-    // Accumulated since the state began (suspect, recovering).
-    int64_t n = 0;
+    // Accumulated since the state began (suspect, recovering): n inliers
+    // (sum_w, sum_w2), n_found blobs (sum_r), attempts and the outliers.
+    int64_t n = 0, n_found = 0, attempts = 0, outliers = 0;
     Eigen::Vector2d sum_w = Eigen::Vector2d::Zero(), sum_r = Eigen::Vector2d::Zero();
     double sum_w2 = 0;
+    // Stray blobs (farther than search_gate_px from every projection): the
+    // forgotten count and the image area (px^2) it was counted over.
+    double stray = 0, stray_area = 0;
     Eigen::Vector2d shift = Eigen::Vector2d::Zero();  // expected residual (bumped: the alarm's)
     std::vector<Pair> pairs;                          // bumped, recovering: for the re-estimation
     Rigid3d base;              // the pose before the bump (the correction is against it)
@@ -211,6 +245,10 @@ class CalibMonitor {
   int NearestBlob(int c, const Eigen::Vector2d& pred, const std::vector<Eigen::Vector2d>& blobs,
                   const std::vector<Eigen::Vector2d>& others) const;
   bool Significant(const Cam& k) const;
+  double OutlierP0(const Cam& k) const;  // the bound of the outlier rate under H0
+  void CountStray(int c, const std::vector<Eigen::Vector2d>& proj,
+                  const std::vector<Eigen::Vector2d>& blobs);
+  static void Accumulate(Cam* k, const std::vector<Sample>& samples);
   void SetState(int c, CalibState s, int64_t trigger, int64_t t_us);
   // Re-estimates camera c from its pairs (refit: from its current pose,
   // without RANSAC) and sets it in the tracker; false when that failed.
@@ -224,7 +262,7 @@ class CalibMonitor {
   CalibrationResult calib_;
   CalibMonitorOptions opt_;
   double sigma_ = 0;
-  double h_offset_ = 0, h_scale_ = 0;
+  double h_offset_ = 0, h_scale_ = 0, h_outlier_ = 0;
   std::vector<double> learn_q_;  // r^T S^-1 r (sigma = 1) while learning sigma
   int64_t learn_frames_ = 0;
   std::vector<CameraCalibStatus> cams_status_;
