@@ -4,6 +4,8 @@
 #include <cstdlib>
 #include <string>
 
+#include <sys/stat.h>
+
 #include "host/cli/command.h"
 #include "host/lib/util/args.h"
 #include "host/lib/report/report.h"
@@ -31,6 +33,9 @@ void PrintHelp(FILE* out) {
       "  --title TEXT     page title\n"
       "  --tolerance PX   triangulation match tolerance for residuals (default 3 px,\n"
       "                   or 6x the calibration's RMS if larger)\n"
+      "  --calib-dir DIR  where vsncal track wrote calibration-NNNN.yaml (its --calib-dir;\n"
+      "                   default: CALIBRATION's folder): the history section, each\n"
+      "                   generation's time, changed cameras and how far they moved\n"
       "  --quiet          no progress lines on stderr (one per stage by default)\n"
       "The page leads with calibrate's verdict (good / usable / poor) and the cameras\n"
       "that did not pass, worst first, each with its next step.\n");
@@ -57,6 +62,8 @@ int RunReport(int argc, char** argv) {
     } else if (args.Is("--bench")) {
       if (!args.Value(&options.bench_json, "a file")) return kExitUsage;
       options.developer = true;
+    } else if (args.Is("--calib-dir")) {
+      if (!args.Value(&options.calib_dir, "a folder")) return kExitUsage;
     } else if (args.Is("--title")) {
       if (!args.Value(&options.title, "a text")) return kExitUsage;
     } else if (args.Is("--tolerance")) {
@@ -76,6 +83,13 @@ int RunReport(int argc, char** argv) {
   if (args.failed()) return kExitUsage;
   if (calibration.empty()) return usage("no calibration file given");
   if (output.empty()) return usage("no output file given (-o REPORT.html)");
+  struct stat st;
+  if (!options.calib_dir.empty() &&
+      (stat(options.calib_dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))) {
+    std::fprintf(stderr, "vsncal report: --calib-dir %s: not a folder\n",
+                 options.calib_dir.c_str());
+    return kExitUsage;
+  }
   std::string error;
   if (!WriteReport(calibration, dataset, output, &error, options)) {
     std::fprintf(stderr, "vsncal report: %s\n", error.c_str());

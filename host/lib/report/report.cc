@@ -159,6 +159,7 @@ std::string RenderReportHtml(const ReportInputs& in, const ReportOptions& opt) {
        "<nav><a href=\"#summary\">summary</a><a href=\"#graph\">vision graph</a>"
        "<a href=\"#layout\">layout</a><a href=\"#cameras\">cameras</a><a href=\"#images\">images"
        "</a><a href=\"#histograms\">histograms</a><a href=\"#outliers\">outliers</a>" +
+       std::string(HasHistory(p) ? "<a href=\"#history\">history</a>" : "") +
        std::string(opt.developer ? "<a href=\"#sweep\">noise sweep</a>" : "") + "</nav>\n<main>\n";
   Summary(&p);
   progress.Done("summary: verdict " + (p.cal.verdict.empty() ? "poor" : p.cal.verdict));
@@ -174,6 +175,10 @@ std::string RenderReportHtml(const ReportInputs& in, const ReportOptions& opt) {
   progress.Done("histograms");
   OutlierSection(&p);
   progress.Done("outliers");
+  if (HasHistory(p)) {
+    HistorySection(&p);
+    progress.Done("history (" + std::to_string(in.history.size()) + " generations)");
+  }
   if (opt.developer) {
     BenchSection(&p);
     progress.Done("noise sweep");
@@ -225,6 +230,19 @@ bool WriteReport(const std::string& calibration_yaml, const std::string& dataset
       in.notes.push_back("dataset not used: " + why);
     }
   }
+  // vsncal track's generations: in --calib-dir, else beside the calibration.
+  in.history_dir_given = !options.calib_dir.empty();
+  if (in.history_dir_given) {
+    in.history_dir = options.calib_dir;
+  } else {
+    const size_t slash = calibration_yaml.find_last_of('/');
+    in.history_dir =
+        slash == std::string::npos ? "." : calibration_yaml.substr(0, std::max<size_t>(slash, 1));
+  }
+  ReadCalibrationHistory(in.history_dir, &in.history, &in.notes);
+  if (!in.history.empty())
+    progress.Done("read " + std::to_string(in.history.size()) + " calibration-NNNN.yaml in " +
+                  in.history_dir);
   if (options.developer)
     in.bench_path = options.bench_json.empty() ? FindBenchJson() : options.bench_json;
   if (!in.bench_path.empty()) {

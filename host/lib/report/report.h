@@ -36,6 +36,11 @@
 //                     truth; truth/scene.yaml: the occluders.
 //   bench JSON        (optional, with ReportOptions::developer) the noise sweep of
 //                     `make bench`.
+//   calibration-NNNN.yaml  (optional) the generations `vsncal track` wrote (its
+//                     --calib-dir) in ReportOptions::calib_dir, default the
+//                     calibration's folder: the history of the calibration's
+//                     changes (generation, t_realtime_us, changed_cameras, and
+//                     how far each changed camera moved).
 // A dataset of another network (camera count or image sizes differ from the
 // calibration's) is refused (WriteReport fails, nothing written).
 #pragma once
@@ -93,7 +98,23 @@ struct ReportCalibration {
   std::vector<std::string> notes;  // keys that were missing or malformed
   // Further facts for the summary, as (label, plain text) pairs.
   std::vector<std::pair<std::string, std::string>> extra_summary;
+  // A generation of `vsncal track` (calibration-NNNN.yaml): generation < 0 = not one.
+  int generation = -1;
+  int64_t t_realtime_us = 0;  // board time of the change
+  std::vector<int> changed_cameras;
 };
+
+// One DIR/calibration-NNNN.yaml of the history.
+struct ReportGeneration {
+  std::string path;
+  int number = 0;  // the NNNN of its name
+  ReportCalibration calibration;
+};
+
+// Every dir/calibration-NNNN.yaml (vsncal track's generations) by NNNN, at
+// most the newest max_files; unreadable ones (and the files left out) become notes.
+void ReadCalibrationHistory(const std::string& dir, std::vector<ReportGeneration>* history,
+                            std::vector<std::string>* notes, size_t max_files = 500);
 
 // Reads calibration.yaml. Fails (error names the file) only when the file is
 // unreadable or lacks num_cameras; anything else missing becomes a note.
@@ -131,6 +152,8 @@ struct ReportOptions {
   bool developer = false;            // also the developer panels: the bench noise sweep and
                                      // the k-means++ selection rings (`--developer`)
   bool progress = false;             // one line per stage on stderr ("vsncal report: ...")
+  std::string calib_dir;             // where vsncal track's calibration-NNNN.yaml are looked
+                                     // for ("" = the calibration's folder; `--calib-dir`)
 };
 
 // Residuals of the wand markers triangulated from the calibrated cameras.
@@ -168,8 +191,11 @@ struct ReportInputs {
   bool has_dataset = false;
   Dataset dataset;
   ReportTruth truth;
-  std::string bench_path;  // "" = none found
-  std::string bench_json;  // its contents
+  std::string bench_path;                 // "" = none found
+  std::string bench_json;                 // its contents
+  std::string history_dir;                // where the history was looked for
+  bool history_dir_given = false;         // ReportOptions::calib_dir (a note when none is there)
+  std::vector<ReportGeneration> history;  // its calibration-NNNN.yaml, by NNNN
   std::vector<std::string> notes;
 };
 

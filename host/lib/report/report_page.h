@@ -7,6 +7,7 @@
 //   report_camera_images.cc CameraImages: observations, coverage, residuals per image
 //   report_histograms.cc    HistogramSection: residuals and wand-length errors
 //   report_outliers.cc      OutlierSection: the rejected observations
+//   report_history.cc       HistorySection: vsncal track's calibration-NNNN.yaml
 //   report_bench.cc         BenchSection: the noise sweep of `make bench`
 // report.cc puts them together into the page (RenderReportHtml). Internal to
 // the report; its interface is report.h.
@@ -64,6 +65,10 @@ void CameraTable(Page* p);
 void CameraImages(Page* p);
 void HistogramSection(Page* p);
 void OutlierSection(Page* p);
+// Whether the page has a history section: generations found, the calibration
+// is one, or a --calib-dir was given (then a note that it holds none).
+bool HasHistory(const Page& p);
+void HistorySection(Page* p);
 void BenchSection(Page* p);
 
 }  // namespace report_internal

@@ -1,13 +1,16 @@
 // The report's readers: calibration.yaml, read tolerantly (ReadCalibrationForReport),
 // and the simulator truth (ReadTruthForReport). See report.h.
+#include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstdlib>
 #include <initializer_list>
 
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
 
 #include "host/lib/util/io_util.h"
+#include "host/lib/util/path_util.h"
 #include "host/lib/report/report.h"
 #include "host/lib/report/report_util.h"
 #include "host/lib/util/yaml_util.h"
@@ -355,12 +358,57 @@ bool ReadCalibrationForReport(const std::string& path, ReportCalibration* calib,
       }
     }
     ReadExtraSummary(fs, &c);
+    // vsncal track's generation keys (calibration_io.h, CalibrationGeneration).
+    double t = 0;
+    if (NodeInt(fs["generation"], &c.generation) && c.generation >= 0) {
+      if (NodeDouble(fs["t_realtime_us"], &t)) c.t_realtime_us = static_cast<int64_t>(t);
+      std::vector<double> changed;
+      if (NodeNumbers(fs["changed_cameras"], &changed))
+        for (double x : changed)
+          if (x >= 0 && x < M) c.changed_cameras.push_back(static_cast<int>(x));
+    } else {
+      c.generation = -1;
+    }
   } catch (const cv::Exception& e) {
     if (error) *error = StorageError(e, path);
     return false;
   }
   *calib = std::move(c);
   return true;
+}
+
+// ---- the generations of vsncal track ------------------------------------------------
+
+void ReadCalibrationHistory(const std::string& dir, std::vector<ReportGeneration>* history,
+                            std::vector<std::string>* notes, size_t max_files) {
+  history->clear();
+  std::vector<std::pair<int, std::string>> files;
+  for (const std::string& name : ListFolder(dir)) {
+    // calibration-NNNN.yaml, as NextCalibrationNumber (calib_output.h) counts them.
+    if (name.compare(0, 12, "calibration-") != 0) continue;
+    char* end = nullptr;
+    const long k = std::strtol(name.c_str() + 12, &end, 10);
+    if (end == name.c_str() + 12 || std::string(end) != ".yaml" || k < 0 || k > 100000000) continue;
+    files.push_back({static_cast<int>(k), name});
+  }
+  std::sort(files.begin(), files.end());
+  if (files.size() > max_files) {
+    notes->push_back(dir + ": " + std::to_string(files.size()) +
+                     " calibration-NNNN.yaml; the history shows the newest " +
+                     std::to_string(max_files));
+    files.erase(files.begin(), files.end() - static_cast<long>(max_files));
+  }
+  for (const auto& f : files) {
+    ReportGeneration g;
+    g.path = dir + "/" + f.second;
+    g.number = f.first;
+    std::string why;
+    if (!ReadCalibrationForReport(g.path, &g.calibration, &why)) {
+      notes->push_back("history: " + why);
+      continue;
+    }
+    history->push_back(std::move(g));
+  }
 }
 
 // ---- truth ------------------------------------------------------------------------
