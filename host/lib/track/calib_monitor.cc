@@ -544,7 +544,7 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
       }
       case CalibState::kSuspect:
         Accumulate(&k, samples);
-        if (since >= std::llround(opt_.confirm_s * fps) && k.attempts >= kMinDecisionSamples) {
+        if (since >= std::llround(opt_.confirm_s * fps) && k.n_found >= kMinDecisionSamples) {
           if (Significant(k)) {
             k.shift = k.n_found ? Eigen::Vector2d(k.sum_r / static_cast<double>(k.n_found))
                                 : Eigen::Vector2d::Zero();
@@ -570,7 +570,7 @@ void CalibMonitor::Process(const TrackFrame& frame, const std::vector<uint8_t>& 
       case CalibState::kRecovering:
         Accumulate(&k, samples);
         AddPairs(&k, new_pairs);
-        if (since >= std::llround(opt_.verify_s * fps) && k.attempts >= kMinDecisionSamples) {
+        if (since >= std::llround(opt_.verify_s * fps) && k.n_found >= kMinDecisionSamples) {
           if (Significant(k)) {
             // Still off: back to collecting (the pairs so far stay: the camera has not moved).
             k.shift = k.n_found ? Eigen::Vector2d(k.sum_r / static_cast<double>(k.n_found))

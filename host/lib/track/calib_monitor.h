@@ -62,8 +62,8 @@
 // one frame the one furthest above its h: a moved camera biases the points it
 // is in, and so the others' residuals; theirs restart). A suspect camera is
 // excluded from matching and triangulation at once (Tracker::
-// SetCameraEnabled) until it is ok again. suspect: after confirm_s of
-// attempts the window since the alarm is tested at p = 1e-6 (on its N
+// SetCameraEnabled) until it is ok again. suspect: after confirm_s (and
+// >= 10 blobs found) the window since the alarm is tested at p = 1e-6 (on its N
 // inliers, mean offset: |sum w|^2 / N > 2 ln 1e6; RMS: (sum |w|^2 - 2N) /
 // sqrt(4N) > 4.75; on its A attempts with O outliers: the Chernoff bound
 // of P(Binomial(A, p0) >= O) below 1e-6): any significant -> bumped, else
