@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# vsncal track's calibration monitor with spurious blobs (issue 18): 15 s of
+# vsncal track's calibration monitor with spurious blobs (issue 18): 11 s of
 # paper8 (5-marker body, 0.2 px) at 1 spurious blob per camera-frame, the
 # preset's lost observations, camera 3 bumped by 0.5 deg and 5 mm at trigger
 # 1000. Spurious blobs associated to markers (beyond the 4-sigma gate) went
@@ -7,7 +7,8 @@
 # suspect at trigger 899 and was "recovered" by 3.5 mm. Now they go to the
 # outlier test, whose H0 rate is bounded from the measured stray-blob density
 # (host/lib/track/calib_monitor.h): no camera leaves ok before the bump, and
-# the bump is still flagged within 10 triggers and recovered.
+# the bump is still flagged within 10 triggers and confirmed (suspect ->
+# bumped; the recovery is test_track_monitor.sh's).
 set -u
 BIN=${VSN_BIN:-build/asan/bin}
 REL=${VSN_RELEASE_BIN:-$BIN}  # the simulator on the release binary when there is one
@@ -16,9 +17,9 @@ REL=${VSN_RELEASE_BIN:-$BIN}  # the simulator on the release binary when there i
 # check NAME "SHELL TEXT": the text evaluated (tap_lib.sh's check takes a command)
 check() { if eval "$2"; then ok "$1"; else notok "$1"; fi; }
 
-"$REL/vsnsim" --preset paper8 --rigid-body 5 --frames 1500 --noise 0.2 --spurious 1 --seed 5 \
+"$REL/vsnsim" --preset paper8 --rigid-body 5 --frames 1100 --noise 0.2 --spurious 1 --seed 5 \
   --bump 3:1000:0.5:5 --log "$T/sp.lcmlog" --out "$T/ds" --quiet >"$T/sim.txt" 2>&1
-check "vsnsim writes 15 s with 1 spurious blob per camera-frame" "[ -s '$T/sp.lcmlog' ]"
+check "vsnsim writes 11 s with 1 spurious blob per camera-frame" "[ -s '$T/sp.lcmlog' ]"
 
 mkdir -p "$T/cd"
 "$BIN/vsncal" track --calib "$T/ds/calibration.yaml" --log "$T/sp.lcmlog" --calib-dir "$T/cd" \
@@ -36,5 +37,5 @@ check "no camera but cam3 flagged" "[ $others -eq 0 ]"
 delay=$(awk '/^  cam3 ok -> suspect at trigger/ { print $7 - 1000; exit }' "$T/out.txt")
 echo "# cam3 detected +${delay:-none} triggers after the bump"
 check "cam3 flagged within 10 triggers of the bump" "[ -n '$delay' ] && [ $delay -ge 0 ] && [ $delay -le 10 ]"
-check "cam3 recovered (recovering -> ok)" "grep -q '^  cam3 recovering -> ok' '$T/out.txt'"
+check "cam3 confirmed (suspect -> bumped)" "grep -q '^  cam3 suspect -> bumped' '$T/out.txt'"
 exit $fail
