@@ -69,16 +69,10 @@ class StageTimer {
 class BlobIndex {
  public:
   explicit BlobIndex(const std::vector<BlobObservation>& blobs) : blobs_(blobs) {
-    size_t i = 0;
-    while (i < blobs.size()) {
-      size_t j = i;
-      while (j < blobs.size() && blobs[j].frame == blobs[i].frame &&
-             blobs[j].camera == blobs[i].camera)
-        ++j;
-      keys_.push_back({blobs[i].frame, blobs[i].camera});
-      ranges_.push_back({i, j});
-      i = j;
-    }
+    ForEachCameraFrame(blobs, [&](int64_t frame, int camera, size_t first, size_t last) {
+      keys_.push_back({frame, camera});
+      ranges_.push_back({first, last});
+    });
   }
   // [begin, end) into the blobs; empty when none.
   std::pair<size_t, size_t> Find(int64_t frame, int camera) const {

@@ -31,17 +31,14 @@ std::vector<std::vector<int>> WandCoverageCells(const Dataset& ds, int grid_cols
   const int m = static_cast<int>(ds.cameras.size());
   std::vector<std::vector<int>> cells(m, std::vector<int>(grid_cols * grid_rows, 0));
   std::vector<Eigen::Vector2d> uv;
-  for (size_t k = 0; k < ds.blobs.size();) {
-    const int64_t frame = ds.blobs[k].frame;
-    const int cam = ds.blobs[k].camera;
+  ForEachCameraFrame(ds.blobs, [&](int64_t, int cam, size_t first, size_t last) {
+    if (cam < 0 || cam >= m) return;
     uv.clear();
-    for (; k < ds.blobs.size() && ds.blobs[k].frame == frame && ds.blobs[k].camera == cam; ++k)
-      uv.push_back(ds.blobs[k].uv);
-    if (cam < 0 || cam >= m) continue;
+    for (size_t k = first; k < last; ++k) uv.push_back(ds.blobs[k].uv);
     for (int i : WandMarkersInView(ds.cameras[cam], uv, ds.wand, wand_id))
       if (i >= 0 && i < static_cast<int>(uv.size()))
         ++cells[cam][CoverageCell(ds.cameras[cam], uv[i], grid_cols, grid_rows)];
-  }
+  });
   return cells;
 }
 

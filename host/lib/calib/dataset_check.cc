@@ -219,22 +219,16 @@ class Checker {
     std::vector<int64_t> per(m, 0);
     // rows_ is sorted by (frame, camera); equal rows of one camera-frame are
     // found by sorting each group by position.
-    size_t begin = 0;
-    while (begin < rows_.size()) {
-      size_t end = begin;
-      while (end < rows_.size() && rows_[end].frame == rows_[begin].frame &&
-             rows_[end].camera == rows_[begin].camera)
-        ++end;
+    ForEachCameraFrame(rows_, [&](int64_t, int camera, size_t begin, size_t end) {
       std::vector<std::pair<double, double>> uv;
       for (size_t k = begin; k < end; ++k) uv.emplace_back(rows_[k].uv.x(), rows_[k].uv.y());
       std::sort(uv.begin(), uv.end());
       for (size_t k = 1; k < uv.size(); ++k)
         if (uv[k] == uv[k - 1]) {
           ++out_->duplicate_rows;
-          if (rows_[begin].camera < m) ++per[rows_[begin].camera];
+          if (camera < m) ++per[camera];
         }
-      begin = end;
-    }
+    });
     if (out_->duplicate_rows == 0) {
       Line("duplicate rows: none");
       return;
@@ -266,19 +260,13 @@ class Checker {
     out_->expected_count_frames.assign(m, 0);
     out_->full_wand_frames.assign(m, 0);
     std::vector<double> ratios;
-    size_t begin = 0;
     const auto& b = ds_.blobs;
-    while (begin < b.size()) {
-      size_t end = begin;
-      while (end < b.size() && b[end].frame == b[begin].frame && b[end].camera == b[begin].camera)
-        ++end;
-      const int c = b[begin].camera;
+    ForEachCameraFrame(b, [&](int64_t, int c, size_t begin, size_t end) {
       if (static_cast<int>(end - begin) == nm) {
         ++out_->expected_count_frames[c];
         if (nm == 3) Ratio(ds_.cameras[c], b[begin].uv, b[begin + 1].uv, b[begin + 2].uv, &ratios);
       }
-      begin = end;
-    }
+    });
     WandIdStats stats;
     views_ = IdentifyWand(ds_, opt_.wand_id, &stats);
     for (const MarkerObservation& o : views_.obs)

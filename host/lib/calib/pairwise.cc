@@ -38,22 +38,16 @@ struct FullView {
 std::vector<std::vector<FullView>> IndexFullViews(const WandObservations& obs, int num_cameras) {
   std::vector<std::vector<FullView>> views(num_cameras);
   const int nm = obs.num_markers;
-  const int n = static_cast<int>(obs.obs.size());
-  int i = 0;
-  while (i < n) {
-    int j = i;
-    while (j < n && obs.obs[j].frame == obs.obs[i].frame && obs.obs[j].camera == obs.obs[i].camera)
-      ++j;
-    bool full = j - i == nm;
+  ForEachCameraFrame(obs.obs, [&](int64_t frame, int c, size_t first, size_t last) {
+    const int i = static_cast<int>(first);
+    bool full = static_cast<int>(last - first) == nm;
     for (int k = 0; full && k < nm; ++k) full = obs.obs[i + k].marker == k;
-    const int c = obs.obs[i].camera;
     if (full && c >= 0 && c < num_cameras) {
       Eigen::Vector2d mean = Eigen::Vector2d::Zero();
       for (int k = 0; k < nm; ++k) mean += obs.obs[i + k].uv;
-      views[c].push_back({obs.obs[i].frame, i, mean / nm});
+      views[c].push_back({frame, i, mean / nm});
     }
-    i = j;
-  }
+  });
   return views;
 }
 

@@ -45,20 +45,14 @@ struct CameraTimes {
 std::vector<CameraTimes> GatherTimes(const Dataset& ds, const WandObservations& w) {
   const int m = static_cast<int>(ds.cameras.size());
   std::vector<CameraTimes> out(m);
-  // Rows are in (frame, camera) order: a camera-frame's rows are contiguous.
   std::map<std::pair<int64_t, int>, double> time_of;
-  for (size_t i = 0; i < ds.blobs.size();) {
-    size_t j = i;
-    while (j < ds.blobs.size() && ds.blobs[j].frame == ds.blobs[i].frame &&
-           ds.blobs[j].camera == ds.blobs[i].camera)
-      ++j;
-    CameraTimes& c = out[ds.blobs[i].camera];
-    c.frames.push_back(ds.blobs[i].frame);
+  ForEachCameraFrame(ds.blobs, [&](int64_t frame, int camera, size_t i, size_t j) {
+    CameraTimes& c = out[camera];
+    c.frames.push_back(frame);
     c.times.push_back(ds.blobs[i].t);
     c.rows.push_back({i, j});
-    time_of[{ds.blobs[i].frame, ds.blobs[i].camera}] = ds.blobs[i].t;
-    i = j;
-  }
+    time_of[{frame, camera}] = ds.blobs[i].t;
+  });
   for (size_t i = 0; i + static_cast<size_t>(w.num_markers) <= w.obs.size();) {
     const MarkerObservation& o = w.obs[i];
     View v;
@@ -334,10 +328,7 @@ Dataset PairToReference(const Dataset& ds, const WandObservations& views, int re
       }
     }
   }
-  std::stable_sort(d.blobs.begin(), d.blobs.end(),
-                   [](const BlobObservation& x, const BlobObservation& y) {
-                     return x.frame != y.frame ? x.frame < y.frame : x.camera < y.camera;
-                   });
+  SortByCameraFrame(&d.blobs);
   return d;
 }
 
@@ -903,10 +894,7 @@ bool NoiseFreeTwin(const Dataset& ds, const std::vector<MarkerObservation>& labe
     b.t = it->second;
     d.blobs.push_back(b);
   }
-  std::stable_sort(d.blobs.begin(), d.blobs.end(),
-                   [](const BlobObservation& x, const BlobObservation& y) {
-                     return x.frame != y.frame ? x.frame < y.frame : x.camera < y.camera;
-                   });
+  SortByCameraFrame(&d.blobs);
   *twin = std::move(d);
   return true;
 }

@@ -150,25 +150,6 @@ bool IdentifyWandInView(const Camera& cam, const std::vector<Eigen::Vector2d>& b
   return *why = WandIdReason::kOk, true;
 }
 
-namespace {
-
-// Calls fn(frame, camera, first, last) for every camera-frame group of a
-// blob list sorted by (frame, camera).
-template <typename Fn>
-void ForEachCameraFrame(const std::vector<BlobObservation>& blobs, Fn&& fn) {
-  size_t i = 0;
-  while (i < blobs.size()) {
-    size_t j = i + 1;
-    while (j < blobs.size() && blobs[j].frame == blobs[i].frame &&
-           blobs[j].camera == blobs[i].camera)
-      ++j;
-    fn(blobs[i].frame, blobs[i].camera, i, j);
-    i = j;
-  }
-}
-
-}  // namespace
-
 WandObservations IdentifyWand(const Dataset& ds, const WandIdOptions& opt, WandIdStats* stats) {
   WandObservations out;
   out.num_cameras = static_cast<int>(ds.cameras.size());

@@ -246,6 +246,10 @@ bool WritePointsCsv(const std::string& path, const std::vector<UnpairedObservati
   return AtomicWriteFile(path, out, error);
 }
 
+void SortByCameraFrame(std::vector<BlobObservation>* blobs) {
+  std::stable_sort(blobs->begin(), blobs->end(), CameraFrameLess);
+}
+
 bool WriteBlobsCsv(const std::string& path, const std::vector<BlobObservation>& blobs,
                    std::string* error, bool with_time) {
   std::string out = with_time ? "frame,camera,u,v,t\n" : "frame,camera,u,v\n";

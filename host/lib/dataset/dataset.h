@@ -13,8 +13,11 @@
 //   truth/                simulator only; never read by the solver
 #pragma once
 
+#include <cassert>
+#include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -30,6 +33,37 @@ struct BlobObservation {
   double t = 0;  // the camera's board time of the frame (s, its own clock); blobs.csv's t column,
                  // 0 when the file has none (Dataset::has_time)
 };
+
+// The order of Dataset::blobs and triangle_blobs: by frame, then camera; the
+// rows of one camera-frame keep their file order (a stable sort).
+inline bool CameraFrameLess(const BlobObservation& a, const BlobObservation& b) {
+  return a.frame != b.frame ? a.frame < b.frame : a.camera < b.camera;
+}
+// Puts blobs in that order (stable). Whatever fills a Dataset ends with it
+// (ReadDataset does; capture, the DLTdv import and the unsynchronized twin too).
+void SortByCameraFrame(std::vector<BlobObservation>* blobs);
+
+// Calls fn(frame, camera, first, last) once for every camera-frame of `rows`,
+// in order: rows[first, last) (at least one row) are that camera-frame's. Rows
+// is any vector of observations with `frame` and `camera` members (blobs,
+// labelled markers).
+// Precondition: rows sorted by (frame, camera) (SortByCameraFrame), so that a
+// camera-frame's rows are contiguous; a list out of that order (a
+// camera-frame would be seen twice, in pieces) is a programmer error and
+// stops at the assert.
+template <typename Rows, typename Fn>
+void ForEachCameraFrame(const Rows& rows, Fn&& fn) {
+  size_t i = 0;
+  while (i < rows.size()) {
+    size_t j = i + 1;
+    while (j < rows.size() && rows[j].frame == rows[i].frame && rows[j].camera == rows[i].camera)
+      ++j;
+    assert(j == rows.size() || rows[j].frame > rows[i].frame ||
+           (rows[j].frame == rows[i].frame && rows[j].camera > rows[i].camera));
+    fn(rows[i].frame, rows[i].camera, i, j);
+    i = j;
+  }
+}
 
 // One observation of an unpaired point (easyWand's and Argus's "background"
 // points): a static or moving point whose 3-D position is unknown, seen by
@@ -66,7 +100,7 @@ struct TriangleSpec {
 
 struct Dataset {
   std::vector<Camera> cameras;
-  std::vector<BlobObservation> blobs;  // sorted by (frame, camera)
+  std::vector<BlobObservation> blobs;  // sorted by (frame, camera): SortByCameraFrame
   bool has_time =
       false;  // blobs.csv carries t: free-running cameras (`calibrate --unsynchronized`)
   WandSpec wand;

@@ -400,10 +400,7 @@ bool ImportDltdv(const std::string& xypts_path, const std::string& profile_path,
   d.wand.markers = 2;
   d.wand.L_AB = options.wand_length;
   d.wand.L_BC = 0;
-  std::stable_sort(d.blobs.begin(), d.blobs.end(),
-                   [](const BlobObservation& a, const BlobObservation& b) {
-                     return a.frame != b.frame ? a.frame < b.frame : a.camera < b.camera;
-                   });
+  SortByCameraFrame(&d.blobs);
   *dataset = std::move(d);
   if (summary) *summary = s;
   return true;

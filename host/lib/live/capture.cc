@@ -323,10 +323,7 @@ void CapturePipeline::BuildDataset(Dataset* out) const {
   }
   std::vector<BlobObservation> rows = blobs_;
   for (auto& b : rows) b.frame -= first;
-  std::stable_sort(rows.begin(), rows.end(),
-                   [](const BlobObservation& a, const BlobObservation& b) {
-                     return a.frame != b.frame ? a.frame < b.frame : a.camera < b.camera;
-                   });
+  SortByCameraFrame(&rows);
   if (opt_.triangle) {
     out->has_triangle = true;
     out->triangle = opt_.triangle_spec;

@@ -32,19 +32,16 @@ void CameraImages(Page* p) {
   std::vector<std::vector<Eigen::Vector2d>> obs(M);
   {
     std::vector<Eigen::Vector2d> uv;
-    for (size_t k = 0; k < ds.blobs.size();) {
-      const int64_t frame = ds.blobs[k].frame;
-      const int cam = ds.blobs[k].camera;
+    ForEachCameraFrame(ds.blobs, [&](int64_t, int cam, size_t first, size_t last) {
+      if (cam < 0 || cam >= M || cam >= static_cast<int>(ds.cameras.size())) return;
       uv.clear();
-      for (; k < ds.blobs.size() && ds.blobs[k].frame == frame && ds.blobs[k].camera == cam; ++k)
-        uv.push_back(ds.blobs[k].uv);
-      if (cam < 0 || cam >= M || cam >= static_cast<int>(ds.cameras.size())) continue;
+      for (size_t k = first; k < last; ++k) uv.push_back(ds.blobs[k].uv);
       num_blobs[cam] += static_cast<int64_t>(uv.size());
       const std::vector<int> idx = WandMarkersInView(ds.cameras[cam], uv, ds.wand, capture.wand_id);
       if (!idx.empty()) ++wand_views[cam];
       for (int i : idx)
         if (i >= 0 && i < static_cast<int>(uv.size())) obs[cam].push_back(uv[i]);
-    }
+    });
   }
   std::vector<std::vector<const ReportResidual*>> res(M);
   if (p->has_rec)
