@@ -115,10 +115,8 @@ void test_for_each_camera_frame(void**) {
   };
   const std::vector<Marker> markers = {{0, 0, 0}, {0, 0, 1}, {0, 1, 0}, {2, 0, 0}, {2, 0, 1}};
   std::vector<std::pair<size_t, size_t>> ranges;
-  vsn::ForEachCameraFrame(markers,
-                          [&](int64_t, int, size_t first, size_t last) {
-                            ranges.emplace_back(first, last);
-                          });
+  vsn::ForEachCameraFrame(
+      markers, [&](int64_t, int, size_t first, size_t last) { ranges.emplace_back(first, last); });
   const std::vector<std::pair<size_t, size_t>> want = {{0, 2}, {2, 3}, {3, 5}};
   assert_true(ranges == want);
 }
