@@ -2,6 +2,7 @@
 // triangulation -> partial views -> global BA -> world frame -> metrics) on
 // simulator scenes, fed with truth-labelled full views and perturbed
 // pairwise poses, so it is tested independently of the front half.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 
 #include "host/lib/calib/calibrate.h"
 #include "host/lib/calib/crb.h"
+#include "host/lib/optim/bundle_lm.h"
 #include "tests/host/calib_test_util.h"
 
 #include "tests/cmocka_cxx.h"  // last
@@ -154,20 +156,26 @@ void test_crb_efficiency(void **) {
   assert_true(std::abs(std_rms / crb_rms - 1) < 0.15);
 }
 
-// The Schur-complement covariance of host/lib/optim/bundle.cc against
-// ceres::Covariance (DENSE_SVD) on the same problem.
-void test_covariance_matches_ceres(void **) {
+// A 3-camera ring calibrated from its true pairs, and its covariance at sigma 1 px.
+void CalibratedRing3(vsn::CalibrationResult *r, vsn::CameraCovariance *cov) {
   vsn::sim::Scene scene;
   vsn::sim::SimResult sim;
   assert_true(calibtest::Sim("ring:cameras=3,frames=60,clean=1,noise=0.5,seed=21", &scene, &sim));
   const auto views = calibtest::TruthFullViews(sim);
   const auto pairs = calibtest::TruthPairs(sim, views, 0.5, 0.01);
-  vsn::CalibrateOptions opt;
-  vsn::CalibrationResult r;
   std::string err;
-  assert_true(vsn::CalibrateFromPairs(sim.dataset, views, pairs, opt, &r, &err));
+  assert_true(vsn::CalibrateFromPairs(sim.dataset, views, pairs, vsn::CalibrateOptions(), r, &err));
+  assert_true(vsn::ComputeCameraCovariance(r->state, false, 1.0, cov, &err));
+}
+
+// The Schur-complement covariance of host/lib/optim/bundle.cc against
+// ceres::Covariance (DENSE_SVD) on the same problem, its rotation block in
+// the rotation-vector tangent (4 times Ceres's; the cross block 2 times).
+void test_covariance_matches_ceres(void **) {
+  vsn::CalibrationResult r;
   vsn::CameraCovariance cov;
-  assert_true(vsn::ComputeCameraCovariance(r.state, false, 1.0, &cov, &err));
+  CalibratedRing3(&r, &cov);
+  std::string err;
   vsn::BundleBlocks blocks;
   ceres::Problem problem;
   vsn::BuildBundleProblem(r.state, vsn::BundleOptions(), &blocks, &problem);
@@ -182,10 +190,19 @@ void test_covariance_matches_ceres(void **) {
   covariance.GetCovarianceBlockInTangentSpace(q, q, qq);
   covariance.GetCovarianceBlockInTangentSpace(q, t, qt);
   covariance.GetCovarianceBlockInTangentSpace(t, t, tt);
+  // Ceres's tangent [dq, dt] (dq = w / 2) in pose_cov's [w, dt] (bundle.h).
+  Eigen::Matrix<double, 6, 6> ref;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      ref(i, j) = qq[3 * i + j];
+      ref(3 + i, 3 + j) = tt[3 * i + j];
+      ref(i, 3 + j) = ref(3 + j, i) = qt[3 * i + j];
+    }
+  ref = vsn::PoseCovFromCeresTangent(ref);
   double max_rel = 0;
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
-      const double a[3] = {qq[3 * i + j], qt[3 * i + j], tt[3 * i + j]};
+      const double a[3] = {ref(i, j), ref(i, 3 + j), ref(3 + i, 3 + j)};
       const double b[3] = {cov.pose_cov[1](i, j), cov.pose_cov[1](i, 3 + j),
                            cov.pose_cov[1](3 + i, 3 + j)};
       for (int k = 0; k < 3; ++k) {
@@ -200,6 +217,27 @@ void test_covariance_matches_ceres(void **) {
   assert_true(max_rel < 1e-4);
 }
 
+// One tangent at the interfaces: pose_cov is sigma2 times the inverse of
+// bundle_lm's reduced camera system, both in [w, dt] (bundle.h).
+void test_pose_cov_in_the_reduced_systems_tangent(void **) {
+  vsn::CalibrationResult r;
+  vsn::CameraCovariance cov;
+  CalibratedRing3(&r, &cov);
+  std::string err;
+  vsn::ReducedCameraSystem rcs;
+  assert_true(vsn::ComputeReducedCameraSystem(r.state, 1, &rcs, &err));
+  const Eigen::MatrixXd inv = rcs.S.inverse();
+  double worst = 0;
+  for (int c = 0; c < 3; ++c) {
+    if (rcs.pose_index[c] < 0) continue;
+    const Eigen::Matrix<double, 6, 6> want = inv.block<6, 6>(rcs.pose_index[c], rcs.pose_index[c]);
+    worst = std::max(worst, (cov.pose_cov[c] - want).norm() / want.norm());
+  }
+  std::printf("pose_cov against the reduced system's inverse: max relative difference %.3g\n",
+              worst);
+  assert_true(worst < 1e-9);
+}
+
 }  // namespace
 
 int main() {
@@ -209,6 +247,7 @@ int main() {
       cmocka_unit_test(test_disconnected),
       cmocka_unit_test(test_crb_efficiency),
       cmocka_unit_test(test_covariance_matches_ceres),
+      cmocka_unit_test(test_pose_cov_in_the_reduced_systems_tangent),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

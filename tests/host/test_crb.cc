@@ -229,6 +229,7 @@ void test_points_match_ceres_covariance(void** /*state*/) {
         ref(3 + i, 3 + j) = tt[3 * i + j];
         ref(i, 3 + j) = ref(3 + j, i) = qt[3 * i + j];
       }
+    ref = vsn::PoseCovFromCeresTangent(ref);  // Ceres's [dq, dt] in pose_cov's [w, dt]
     worst = std::max(worst, (res.pose_cov[c] - ref).norm() / ref.norm());
   }
   double worst_focal = 0;

@@ -15,6 +15,7 @@
 #include <ceres/sphere_manifold.h>
 
 #include "host/lib/estimators/cost_functions.h"
+#include "host/lib/optim/bundle.h"
 #include "host/lib/util/io_util.h"
 #include "host/lib/util/yaml_util.h"
 
@@ -198,7 +199,7 @@ namespace {
 struct ObsJacobian {
   int camera = 0;
   Eigen::Matrix<double, 2, Eigen::Dynamic> structure;   // 2 x 5 (wand frame) or 2 x 3 (point)
-  Eigen::Matrix<double, 2, 6> pose;                     // [dq (Ceres tangent), dt]
+  Eigen::Matrix<double, 2, 6> pose;                     // [dq (Ceres's tangent, w / 2), dt]
   Eigen::Matrix<double, 2, Eigen::Dynamic> intrinsics;  // 2 x (the model's parameters)
 };
 
@@ -461,8 +462,8 @@ bool ComputeCrb(const CrbProblem& pb, const CrbOptions& options, CrbResult* resu
     }
     if (pose_index[c] < 0) continue;
     const Eigen::Matrix<double, 6, 6> P = cov.block<6, 6>(pose_index[c], pose_index[c]);
-    result->pose_cov[c] = P;
-    // d(centre)/d(tangent) by central differences through the manifold.
+    result->pose_cov[c] = PoseCovFromCeresTangent(P);
+    // d(centre)/d(Ceres's tangent) by central differences through the manifold.
     Eigen::Matrix<double, 3, 6> Jc;
     const double h = 1e-7;
     for (int k = 0; k < 6; ++k) {

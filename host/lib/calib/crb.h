@@ -90,8 +90,8 @@ struct CrbOptions {
 struct CrbResult {
   std::vector<Eigen::Matrix3d> center_cov_ref;  // per camera, reference camera frame (m^2)
   std::vector<double> center_rms;               // sqrt(trace): RMS 3-D centre error bound (m)
-  // Per camera, tangent [dq (ceres::QuaternionManifold), dt] of cam_from_ref (zero for the
-  // reference camera).
+  // Per camera, the covariance of cam_from_ref in the tangent [w, dt] of bundle.h (w the
+  // rotation vector, R <- Exp(w) R; zero for the reference camera).
   std::vector<Eigen::Matrix<double, 6, 6>> pose_cov;
   // Per camera, the free intrinsics' indices and their covariance (px^2, ...).
   std::vector<std::vector<int>> intrinsic_index;

@@ -403,8 +403,10 @@ bool ComputeCameraCovariance(const BundleState& state, unsigned refine_intrinsic
   double ssr = 0;
   int n = 0, frames = 0, frame_params = 0;
   if (!refine_intrinsics) {
-    // The fast path (bundle_lm.h): its rotation tangent is twice Ceres's
+    // The fast path (bundle_lm.h): its rotation tangent w is twice Ceres's
     // QuaternionManifold delta, so J_ceres = J T with T = diag(2,2,2,1,1,1).
+    // (S is taken to Ceres's tangent and the pose covariance back below, so
+    // that both paths share the centre's Jacobian through the manifold.)
     ReducedCameraSystem rcs;
     std::string why;
     if (!ComputeReducedCameraSystem(state, 2, &rcs, &why)) {
@@ -525,8 +527,8 @@ bool ComputeCameraCovariance(const BundleState& state, unsigned refine_intrinsic
   for (int c = 0; c < m; ++c) {
     if (pose_index[c] < 0) continue;
     const Eigen::Matrix<double, 6, 6> P = sigma2 * Sinv.block<6, 6>(pose_index[c], pose_index[c]);
-    cov->pose_cov[c] = P;
-    // d(centre)/d(tangent) by central differences through the manifold.
+    cov->pose_cov[c] = PoseCovFromCeresTangent(P);
+    // d(centre)/d(Ceres's tangent) by central differences through the manifold.
     Eigen::Matrix<double, 3, 6> Jc;
     const double h = 1e-7;
     for (int k = 0; k < 6; ++k) {

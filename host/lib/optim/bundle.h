@@ -17,8 +17,12 @@
 //   unpaired point (WandFrame::is_point, points.csv): the same block with
 //                 only `point` free (3 parameters; dir held), observed as
 //                 marker 0 (offset 0).
-// Tangent space (covariance, CRB): per camera [dq (3), dt (3)] in Ceres's
-// manifold convention, per frame [dpoint (3), ddir (2)], per point [dpoint (3)].
+// Tangent space at every interface (covariance here, calib/crb.h, bundle_lm.h's
+// reduced camera system, track/calib_refine, track/drift_filter): per camera
+// [w (3), dt (3)], w the rotation vector of a left increment, R <- Exp(w) R,
+// t <- t + dt (metres); per frame [dpoint (3), ddir (2)], per point
+// [dpoint (3)]. Ceres's QuaternionManifold delta is w / 2: only bundle.cc and
+// crb.cc see it, inside.
 // Intrinsics refined (refine_intrinsics, a mask of kIntrinsics*): the
 // model's params in its order, fx fy cx cy first (camera_models.h), those
 // outside the mask held.
@@ -184,10 +188,19 @@ std::optional<Eigen::Vector2d> Predict(const BundleState& state, const BundleObs
 // the reference camera frame (m). False when the Hessian is singular.
 struct CameraCovariance {
   std::vector<Eigen::Matrix3d> center_cov;            // per camera (zero for reference / inactive)
-  std::vector<Eigen::Matrix<double, 6, 6>> pose_cov;  // tangent [dq, dt]
+  std::vector<Eigen::Matrix<double, 6, 6>> pose_cov;  // tangent [w, dt] (see the top)
   double sigma2 = 0;                                  // per-coordinate variance used (px^2)
   int num_residuals = 0, num_parameters = 0;
 };
+// A pose covariance in Ceres's tangent [dq, dt] (QuaternionManifold: the
+// quaternion delta, w = 2 dq) in the interfaces' tangent [w, dt]: D P D with
+// D = diag(2, 2, 2, 1, 1, 1) (exact in floating point). For bundle.cc and
+// crb.cc, which build their Jacobians through Ceres's manifold.
+inline Eigen::Matrix<double, 6, 6> PoseCovFromCeresTangent(const Eigen::Matrix<double, 6, 6>& P) {
+  Eigen::Matrix<double, 6, 1> d;
+  d << 2, 2, 2, 1, 1, 1;
+  return d.asDiagonal() * P * d.asDiagonal();
+}
 // refine_intrinsics: the IntrinsicsMask of the pass (its free intrinsics are
 // marginalised too).
 bool ComputeCameraCovariance(const BundleState& state, unsigned refine_intrinsics, double sigma2,

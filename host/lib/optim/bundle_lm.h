@@ -16,9 +16,10 @@
 //   * the reduced camera system S = U - Zᵀ Z, accumulated densely (6 per
 //     camera) by one GEMM per batch of frames, each thread on its own copy;
 //   * a dense Cholesky solve of S, back-substitution for the frames.
-// Parameter layout and tangent spaces are those of bundle.h except the
-// rotation's tangent: here the rotation vector w, R <- Exp(w) R; Ceres's
-// QuaternionManifold uses w / 2 (ComputeReducedCameraSystem documents which).
+// Parameter layout and tangent spaces are those of bundle.h: the rotation's
+// tangent the rotation vector w, R <- Exp(w) R, as at every interface
+// (Ceres's QuaternionManifold, used only inside bundle.cc and crb.cc, has
+// w / 2).
 // The loss, tolerances and iteration cap are BundleOptions's; damping and
 // step control follow Ceres's LM (diagonal of JᵀJ clamped to [1e-6, 1e32],
 // initial radius 1e4, the same radius updates); a robust loss enters by
