@@ -140,6 +140,30 @@ def main():
                          f"every pair on all frames {fmt(r['baseline_seconds'], 's')} wall, {r['baseline_pairs_ok']} ok", '', 'pairwise_bench'))
     else:
         not_run('pairwise stage', 'pairwise_bench')
+    # global BA back ends
+    d = load('bundle.json')
+    if d and d.get('results'):
+        by = {}
+        for r in d['results']:
+            by.setdefault(r['scene'], {})[r['solver']] = r
+        for scene, rs in by.items():
+            lm = rs.get('bundle_lm')
+            if not lm:
+                continue
+            others = []
+            for name, label in (('ceres_sparse_schur', 'SPARSE_SCHUR'), ('ceres_dense_schur', 'DENSE_SCHUR'),
+                                ('ceres_iterative_schur_jacobi', 'ITERATIVE_SCHUR + SCHUR_JACOBI')):
+                r = rs.get(name)
+                if r:
+                    others.append(f"{label} {fmt(r['seconds'], 's')} ({r['iterations']} it, "
+                                  f"{fmt(r['seconds'] / lm['seconds'] if lm['seconds'] > 0 else None)}×, "
+                                  f"centres {fmt(r['max_centre_diff_m'] * 1e3, 'mm')} apart)")
+            rows.append((f"global BA, {scene} ({lm['cameras']} cameras, {fmt(lm['frames'])} frames, "
+                         f"{fmt(lm['observations'])} observations), from a perturbed start",
+                         f"bundle_lm {fmt(lm['seconds'], 's')} ({lm['iterations']} it)",
+                         'Ceres: ' + '; '.join(others), '', 'bundle_bench'))
+    else:
+        not_run('global BA, bundle_lm against Ceres', 'bundle_bench')
     # track
     d = load('track.json')
     if d:

@@ -314,7 +314,7 @@ BundleOptions RobustOptions(const CalibrateOptions& opt, double sigma) {
   b.max_iterations = opt.robust_max_iterations;
   b.function_tolerance = b.gradient_tolerance = b.parameter_tolerance = opt.robust_tolerance;
   b.num_threads = opt.num_threads;
-  b.sparse_schur = opt.sparse_schur;
+  b.ceres_solver = opt.ceres_solver;
   b.use_ceres = opt.ceres_ba;
   b.verbose = opt.verbose;
   // Intrinsics that are only guesses are refined in the robust passes too:
@@ -829,7 +829,7 @@ void Pipeline::FinalStage() {
   fo.max_iterations = opt_.final_max_iterations;
   fo.function_tolerance = fo.gradient_tolerance = fo.parameter_tolerance = opt_.final_tolerance;
   fo.num_threads = opt_.num_threads;
-  fo.sparse_schur = opt_.sparse_schur;
+  fo.ceres_solver = opt_.ceres_solver;
   fo.use_ceres = opt_.ceres_ba;
   fo.verbose = opt_.verbose;
   BundleSummary bs;

@@ -81,11 +81,11 @@ struct CalibrateOptions {
   double robust_tolerance = 1e-8;    // Ceres function/gradient/parameter tolerance, robust passes
   double final_tolerance = 1e-10;    // ... of the final pass (noise-free data still reach ~4e-8 px)
   int num_threads = 2;               // threads of the pairwise stage and the BA
-  bool sparse_schur = true;          // Ceres BA: SPARSE_SCHUR, else DENSE_SCHUR
-  bool ceres_ba = false;             // global BA by Ceres also with fixed intrinsics (baseline)
-  bool compute_covariance = true;    // position_std from the final problem's covariance
-  bool verbose = false;              // stage log to stderr
-  bool progress = false;             // one line per stage on stderr once a run takes over 2 s
+  CeresLinearSolver ceres_solver = CeresLinearSolver::kSparseSchur;  // Ceres BA's solver
+  bool ceres_ba = false;           // global BA by Ceres also with fixed intrinsics (baseline)
+  bool compute_covariance = true;  // position_std from the final problem's covariance
+  bool verbose = false;            // stage log to stderr
+  bool progress = false;           // one line per stage on stderr once a run takes over 2 s
 };
 
 struct CameraCalibration {

@@ -326,7 +326,18 @@ bool SolveBundle(const BundleOptions& options, BundleState* state, BundleSummary
     return false;
   }
   ceres::Solver::Options so;
-  so.linear_solver_type = options.sparse_schur ? ceres::SPARSE_SCHUR : ceres::DENSE_SCHUR;
+  switch (options.ceres_solver) {
+    case CeresLinearSolver::kSparseSchur:
+      so.linear_solver_type = ceres::SPARSE_SCHUR;
+      break;
+    case CeresLinearSolver::kDenseSchur:
+      so.linear_solver_type = ceres::DENSE_SCHUR;
+      break;
+    case CeresLinearSolver::kIterativeSchurJacobi:
+      so.linear_solver_type = ceres::ITERATIVE_SCHUR;
+      so.preconditioner_type = ceres::SCHUR_JACOBI;
+      break;
+  }
   so.num_threads = options.num_threads;
   so.max_num_iterations = options.max_iterations;
   so.function_tolerance = options.function_tolerance;

@@ -122,6 +122,11 @@ inline int NumFreeIntrinsics(unsigned mask, int n) {
   return k;
 }
 
+// The Ceres path's linear solver (the frames eliminated by the Schur
+// complement in each): SPARSE_SCHUR, DENSE_SCHUR, or ITERATIVE_SCHUR
+// preconditioned by SCHUR_JACOBI.
+enum class CeresLinearSolver { kSparseSchur, kDenseSchur, kIterativeSchurJacobi };
+
 struct BundleOptions {
   LossKind loss = LossKind::kSquared;  // robust loss on the 2-D residual
   double loss_scale_px = 2.0;          // the robust loss's scale (px)
@@ -139,9 +144,9 @@ struct BundleOptions {
   double step_sigmas = 0.1;            // bundle_lm.h also stops when a step moved the cameras
                                        // by less (Mahalanobis, sigma from the residuals)
   int num_threads = 2;                 // Jacobian evaluation and linear solver threads
-  bool sparse_schur = true;            // Ceres path: SPARSE_SCHUR (else DENSE_SCHUR)
-  bool use_ceres = false;              // Ceres even with fixed intrinsics (else bundle_lm.h)
-  bool verbose = false;                // Ceres's per-iteration log to stderr
+  CeresLinearSolver ceres_solver = CeresLinearSolver::kSparseSchur;  // Ceres path's solver
+  bool use_ceres = false;  // Ceres even with fixed intrinsics (else bundle_lm.h)
+  bool verbose = false;    // Ceres's per-iteration log to stderr
 };
 
 struct BundleSummary {
