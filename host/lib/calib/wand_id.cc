@@ -281,18 +281,17 @@ double EstimateCentroidSigma(const Dataset& ds, const WandObservations& views) {
   if (views.num_markers != 3) return 0;
   std::vector<double> z;
   const auto& o = views.obs;
-  for (size_t i = 0; i + 2 < o.size(); i += 3) {
-    if (o[i].frame != o[i + 2].frame || o[i].camera != o[i + 2].camera) return 0;  // not grouped
-    if (o[i].camera < 0 || o[i].camera >= static_cast<int>(ds.cameras.size())) continue;
-    const Camera& cam = ds.cameras[o[i].camera];
-    const auto a = cam.CamFromImg(o[i].uv), b = cam.CamFromImg(o[i + 1].uv),
-               c = cam.CamFromImg(o[i + 2].uv);
-    if (!a || !b || !c) continue;
+  ForEachCameraFrame(o, [&](int64_t, int camera, size_t first, size_t last) {
+    if (last - first != 3 || camera < 0 || camera >= static_cast<int>(ds.cameras.size())) return;
+    const Camera& cam = ds.cameras[camera];
+    const auto a = cam.CamFromImg(o[first].uv), b = cam.CamFromImg(o[first + 1].uv),
+               c = cam.CamFromImg(o[first + 2].uv);
+    if (!a || !b || !c) return;
     double t = 0;
     const double dev = BearingLineDeviation(*a, *c, *b, &t);
-    if (dev < 0) continue;
+    if (dev < 0) return;
     z.push_back(dev * cam.MeanFocal() / std::sqrt(1.0 + t * t + (1.0 - t) * (1.0 - t)));
-  }
+  });
   if (z.size() < 50) return 0;
   std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
   return 1.4826 * z[z.size() / 2];
@@ -316,10 +315,14 @@ WandObservations IdentifyWandForNoise(const Dataset& ds, const WandIdOptions& op
   // underestimate, refined once on the widened identification
   double sigma = EstimateCentroidSigma(ds, views);
   if (sigma > kWandIdDesignSigmaPx) {
-    views = IdentifyWand(ds, WandIdOptionsForNoise(opt, sigma), nullptr);
-    sigma = std::max(sigma, EstimateCentroidSigma(ds, views));
     first = WandIdStats();
     views = IdentifyWand(ds, WandIdOptionsForNoise(opt, sigma), &first);
+    const double again = EstimateCentroidSigma(ds, views);
+    if (again > sigma) {  // else the same tolerances again: nothing would change
+      sigma = again;
+      first = WandIdStats();
+      views = IdentifyWand(ds, WandIdOptionsForNoise(opt, sigma), &first);
+    }
   }
   if (stats) *stats = first;
   if (sigma_px) *sigma_px = sigma;
