@@ -280,21 +280,37 @@ void test_selection_comparison(void** /*state*/) {
 
 }  // namespace
 
+// The annex preset's far pair 6-12 (camera 12 linked through camera 6 only):
+// the simulated scene, its identified wand views and the true b_from_a.
+struct AnnexPair {
+  vsn::sim::SimResult sim;
+  vsn::WandObservations views;
+  vsn::Rigid3d truth;
+  static constexpr int a = 6, b = 12;
+};
+AnnexPair SimulateAnnexPair(const std::string& spec) {
+  AnnexPair p;
+  vsn::sim::Scene scene;
+  std::string err;
+  assert_true(vsn::sim::PresetScene(spec, &scene, &err));
+  assert_true(vsn::sim::Simulate(scene, &p.sim, &err));
+  vsn::WandIdStats stats;
+  p.views = vsn::IdentifyWand(p.sim.dataset, vsn::WandIdOptions(), &stats);
+  p.truth = p.sim.truth.cam_from_world[p.b] * p.sim.truth.cam_from_world[p.a].Inverse();
+  return p;
+}
+
 // A far camera that overlaps one other camera only (the annex preset): both
 // see the wand in a narrow cone, where the epipolar fit alone accepts poses
 // tens of degrees off. On seed 3 the first RANSAC run of pair 6-12 gave one
 // 72 deg off (camera 12 then 7.2 m off); the wand's rigidity picks the right
 // one. Every seed of the pair must come within a few degrees of the truth.
 void test_far_pair_wand_rigidity(void** /*state*/) {
-  vsn::sim::Scene scene;
-  vsn::sim::SimResult sim;
-  std::string err;
-  assert_true(vsn::sim::PresetScene("annex:seed=3", &scene, &err));
-  assert_true(vsn::sim::Simulate(scene, &sim, &err));
-  vsn::WandIdStats stats;
-  const vsn::WandObservations w = vsn::IdentifyWand(sim.dataset, vsn::WandIdOptions(), &stats);
-  const int a = 6, b = 12;
-  const vsn::Rigid3d truth = sim.truth.cam_from_world[b] * sim.truth.cam_from_world[a].Inverse();
+  const AnnexPair pair = SimulateAnnexPair("annex:seed=3");
+  const vsn::sim::SimResult& sim = pair.sim;
+  const vsn::WandObservations& w = pair.views;
+  const int a = pair.a, b = pair.b;
+  const vsn::Rigid3d& truth = pair.truth;
   for (uint64_t seed = 1; seed <= 3; ++seed) {
     vsn::PairwiseOptions o;
     o.seed = seed;
@@ -318,15 +334,11 @@ void test_far_pair_wand_rigidity(void** /*state*/) {
 // inconsistent); the further runs, taken while no pose has consistent
 // lengths, find the right one (measured 1.12 and 0.56 deg).
 void test_far_pair_more_starts(void** /*state*/) {
-  vsn::sim::Scene scene;
-  vsn::sim::SimResult sim;
-  std::string err;
-  assert_true(vsn::sim::PresetScene("annex:seed=1", &scene, &err));
-  assert_true(vsn::sim::Simulate(scene, &sim, &err));
-  vsn::WandIdStats stats;
-  const vsn::WandObservations w = vsn::IdentifyWand(sim.dataset, vsn::WandIdOptions(), &stats);
-  const int a = 6, b = 12;
-  const vsn::Rigid3d truth = sim.truth.cam_from_world[b] * sim.truth.cam_from_world[a].Inverse();
+  const AnnexPair pair = SimulateAnnexPair("annex:seed=1");
+  const vsn::sim::SimResult& sim = pair.sim;
+  const vsn::WandObservations& w = pair.views;
+  const int a = pair.a, b = pair.b;
+  const vsn::Rigid3d& truth = pair.truth;
   auto degrees_off = [&](const vsn::PairwiseOptions& o) {
     vsn::PairCalibration p;
     if (!vsn::CalibratePair(sim.dataset.cameras, w, a, b, sim.dataset.wand, o, &p)) return 180.0;
