@@ -61,15 +61,18 @@ endif
 # ---- flags ------------------------------------------------------------------
 WARN := -Wall -Wextra -Werror
 DEPFLAGS = -MMD -MP
+# -g1: line tables and function names, what a profiler or a sanitizer's
+# stack trace needs; full -g made the builds 25-40 % slower (MODE=debug has
+# it, for a debugger's variables)
 ifeq ($(MODE),release)
-  OPT := -O2 -g
+  OPT := -O2 -g1
 else ifeq ($(MODE),asan)
-  OPT := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined \
+  OPT := -O1 -g1 -fno-omit-frame-pointer -fsanitize=address,undefined \
          -fno-sanitize-recover=undefined
 else ifeq ($(MODE),debug)
   OPT := -O0 -g
 else ifeq ($(MODE),fuzz)
-  OPT := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined,fuzzer-no-link \
+  OPT := -O1 -g1 -fno-omit-frame-pointer -fsanitize=address,undefined,fuzzer-no-link \
          -fno-sanitize-recover=undefined
   # clang's warnings differ from gcc's; gcc's -Werror build is the gate.
   WARN := -Wall -Wextra
@@ -182,17 +185,20 @@ include tests/module.mk
 all: $(BINARIES) $(PY_GEN_STAMP)
 
 deps:
-	@bash tools/deps.sh
+	@s=$$(date +%s); bash tools/deps.sh || exit 1; echo "make deps: $$(($$(date +%s) - s)) s"
 
 # The README's test command: deps, an ASan+UBSan build of everything, the
 # fuzzers (run on their corpora by a test), the release binaries and their man
 # pages, every test.
+# Each step prints its wall time ("make test: STEP N s"), so a run that is
+# stopped part-way shows where the time went.
+TIMED = s=$$(date +%s); $(2) || exit 1; echo "make test: $(1) $$(($$(date +%s) - s)) s"
 test: deps
-	@$(MAKE) --no-print-directory MODE=asan test-build
-	@$(MAKE) --no-print-directory MODE=fuzz fuzzers
-	@$(MAKE) --no-print-directory MODE=release all
-	@$(MAKE) --no-print-directory MODE=release man
-	@bash tools/run_tests.sh $(BUILD)/asan
+	@$(call TIMED,asan build,$(MAKE) --no-print-directory MODE=asan test-build)
+	@$(call TIMED,fuzz build,$(MAKE) --no-print-directory MODE=fuzz fuzzers)
+	@$(call TIMED,release build,$(MAKE) --no-print-directory MODE=release all)
+	@$(call TIMED,man pages,$(MAKE) --no-print-directory MODE=release man)
+	@$(call TIMED,tests,bash tools/run_tests.sh $(BUILD)/asan)
 
 # The README's demo: the paper8 scene simulated, calibrated, compared with the truth.
 demo: deps

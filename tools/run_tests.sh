@@ -54,6 +54,9 @@ run_one() {
   rc=$?
   secs=$(echo "$(date +%s.%N) - $start" | bc)
   echo "$rc $secs" >"$log.rc"
+  # A line as each program ends, so a run that is stopped part-way (a CI
+  # time limit) still shows what ran and how long it took.
+  printf 'done %-40s exit %d %7.1f s\n' "$name" "$rc" "$secs"
 }
 
 # Load tests (names containing "_load") measure whether a program keeps up,
