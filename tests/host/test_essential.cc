@@ -116,6 +116,49 @@ void test_noise_and_outliers(void** /*state*/) {
   }
 }
 
+// A 2-marker wand whose end labels are unknown: each frame's two
+// correspondences under both labellings, as consecutive blocks of two; half
+// the blocks are wrong. Sampled as blocks, RANSAC finds the pose in far fewer
+// trials than from single correspondences (which need 8 right ones of a pool
+// that is half wrong and run to the trial cap).
+void test_ambiguous_blocks(void** /*state*/) {
+  const double sigma = 0.3 / 900.0;
+  const PairData d = MakePair(400, sigma, 0.0, false, 21);  // 200 frames of 2 markers
+  std::vector<Eigen::Vector3d> xa, xb;
+  for (size_t f = 0; f + 1 < d.xa.size(); f += 2) {
+    for (int h = 0; h < 2; ++h) {
+      xa.push_back(d.xa[f]);
+      xb.push_back(d.xb[f + (h ? 1 : 0)]);
+      xa.push_back(d.xa[f + 1]);
+      xb.push_back(d.xb[f + (h ? 0 : 1)]);
+    }
+  }
+  vsn::RansacOptions opt;
+  opt.max_error = 3 * sigma * std::sqrt(2.0);
+  opt.seed = 4;
+  const auto single = vsn::EstimateRelativePose(xa, xb, opt);
+  opt.sample_block = 2;
+  const auto blocks = vsn::EstimateRelativePose(xa, xb, opt);
+  assert_true(blocks.ok);
+  const double er = RotationError(blocks.b_from_a, d.b_from_a),
+               et = DirectionError(blocks.b_from_a, d.b_from_a);
+  std::printf(
+      "2-marker labellings: blocks %d trials, %d inliers, rotation error %.2e rad, direction "
+      "%.2e rad; single correspondences %d trials\n",
+      blocks.num_trials, blocks.num_inliers, er, et, single.num_trials);
+  assert_true(er < 5e-3 && et < 2e-2);
+  // every right labelling is kept (a wrong one fits only near the epipolar line)
+  int right = 0;
+  for (size_t i = 0; i < xa.size(); i += 4) right += blocks.inliers[i] && blocks.inliers[i + 1];
+  assert_true(right >= 190);
+  assert_true(blocks.num_trials <= 300);
+  assert_true(single.num_trials >= 4 * blocks.num_trials);
+  // a data size that is not a multiple of the block is refused
+  xa.pop_back();
+  xb.pop_back();
+  assert_false(vsn::EstimateRelativePose(xa, xb, opt).ok);
+}
+
 void test_decomposition(void** /*state*/) {
   const vsn::Rigid3d truth(Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY())),
                            Eigen::Vector3d(1, 0.2, -0.1).normalized());
@@ -161,9 +204,8 @@ void test_degenerate(void** /*state*/) {
 
 int main() {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_noise_free),
-      cmocka_unit_test(test_noise_and_outliers),
-      cmocka_unit_test(test_decomposition),
+      cmocka_unit_test(test_noise_free),       cmocka_unit_test(test_noise_and_outliers),
+      cmocka_unit_test(test_ambiguous_blocks), cmocka_unit_test(test_decomposition),
       cmocka_unit_test(test_degenerate),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

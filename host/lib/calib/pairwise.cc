@@ -247,6 +247,10 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
       opt.ransac_sigmas * opt.pixel_sigma *
       std::sqrt(1.0 / (ca.MeanFocal() * ca.MeanFocal()) + 1.0 / (cb.MeanFocal() * cb.MeanFocal()));
   ro.max_trials = opt.ransac_max_trials;
+  // a frame's correspondences under one labelling are right or wrong
+  // together: sampled as blocks (for a 2-marker wand half the labellings
+  // are wrong; 8 single correspondences hit the trial cap on every run)
+  if (ambiguous) ro.sample_block = nm;
 
   // One relative pose and what it makes of the frames: kept are the frames
   // (labelling) whose correspondences are all inliers, triangulated in

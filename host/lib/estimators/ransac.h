@@ -28,6 +28,14 @@ struct RansacOptions {
   uint64_t seed = 1;          // std::mt19937_64 seed: the same seed gives the same result
   bool refit = true;          // local optimisation of every new best model (refits on its inliers)
   int refit_passes = 4;       // refits per local optimisation (thresholds 3, 2, 1.5, 1 x max_error)
+  // The data come in consecutive blocks of this many (one wand frame's
+  // markers under one labelling) that are right or wrong together: a sample
+  // is ceil(kMinNumSamples / sample_block) distinct blocks, taken whole, and
+  // the trial bound counts blocks. With a 2-marker wand whose end labels are
+  // unknown, half the blocks are wrong labellings: 4 blocks are all right
+  // with probability 1/16, 8 separate correspondences only 1/256 (the
+  // 2000-trial cap on every run). The data size must be a multiple.
+  int sample_block = 1;
 };
 
 template <typename Estimator>
@@ -64,7 +72,12 @@ RansacReport<Estimator> Ransac(const std::vector<typename Estimator::X_t>& X,
   constexpr int s = Estimator::kMinNumSamples;
   RansacReport<Estimator> rep;
   const int n = static_cast<int>(X.size());
-  if (n < s || Y.size() != X.size() || !(opt.max_error > 0)) return rep;
+  const int block = std::max(1, opt.sample_block);
+  const int num_blocks = n / block;
+  const int sample_blocks = (s + block - 1) / block;  // blocks per sample
+  if (n < s || Y.size() != X.size() || !(opt.max_error > 0) || n % block != 0 ||
+      num_blocks < sample_blocks)
+    return rep;
 
   const double t2 = opt.max_error * opt.max_error;
   // MSAC: sum of squared residuals truncated at the threshold (lower is better).
@@ -124,21 +137,24 @@ RansacReport<Estimator> Ransac(const std::vector<typename Estimator::X_t>& X,
   };
 
   std::mt19937_64 rng(opt.seed);
-  std::vector<int> idx(n);
-  for (int i = 0; i < n; ++i) idx[i] = i;
-  std::vector<X_t> xs(s);
-  std::vector<Y_t> ys(s);
+  std::vector<int> idx(num_blocks);
+  for (int i = 0; i < num_blocks; ++i) idx[i] = i;
+  std::vector<X_t> xs(sample_blocks * block);
+  std::vector<Y_t> ys(sample_blocks * block);
   double best_cost = std::numeric_limits<double>::infinity();
   int best_inliers = 0;
   int trials_needed = opt.max_trials;
   int trial = 0;
   for (; trial < trials_needed && trial < opt.max_trials; ++trial) {
-    // partial Fisher-Yates: the first s entries of idx are the sample
-    for (int i = 0; i < s; ++i) {
-      std::uniform_int_distribution<int> pick(i, n - 1);
+    // partial Fisher-Yates: the first sample_blocks entries of idx are the
+    // sample's blocks
+    for (int i = 0; i < sample_blocks; ++i) {
+      std::uniform_int_distribution<int> pick(i, num_blocks - 1);
       std::swap(idx[i], idx[pick(rng)]);
-      xs[i] = X[idx[i]];
-      ys[i] = Y[idx[i]];
+      for (int j = 0; j < block; ++j) {
+        xs[i * block + j] = X[idx[i] * block + j];
+        ys[i * block + j] = Y[idx[i] * block + j];
+      }
     }
     for (const M_t& m : Estimator::Estimate(xs, ys)) {
       int k = 0;
@@ -150,7 +166,7 @@ RansacReport<Estimator> Ransac(const std::vector<typename Estimator::X_t>& X,
         best_inliers = k;
         rep.model = model;
         rep.success = true;
-        trials_needed = RansacNumTrials(static_cast<double>(k) / n, s, opt.confidence,
+        trials_needed = RansacNumTrials(static_cast<double>(k) / n, sample_blocks, opt.confidence,
                                         opt.min_trials, opt.max_trials);
       }
     }
