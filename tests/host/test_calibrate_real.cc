@@ -66,11 +66,15 @@ void test_sparse_with_points(void**) {
   assert_true(crb_ratio <= 1.5);
 }
 
-// The same recordings without the points: a camera that cannot be placed
-// is named with whom it shares frames and where to wave (a 2-marker wand
-// with 1-16 frames per pair does not always determine the network).
+// The same recordings without the points: only the 2-marker wand, 1-16
+// frames per pair. Every camera is placed (the two-view links sample a
+// frame's two correspondences under one labelling together: with single
+// correspondences, half of them wrong, seed 1 placed 2 of 4 cameras and
+// seed 3 3 of 4), the centres pooled over the three at the bound of the same
+// data; a camera that still cannot be placed is named with where to wave.
 void test_sparse_without_points(void**) {
   int calibrated = 0, total = 0;
+  double e2 = 0, b2 = 0;
   for (int seed = 1; seed <= 3; ++seed) {
     const vsn::sim::Scene scene = Preset("sparse:points=0,seed=" + std::to_string(seed));
     vsn::sim::SimResult sim;
@@ -82,8 +86,17 @@ void test_sparse_without_points(void**) {
       calibrated += c.calibrated ? 1 : 0;
       if (!c.calibrated) assert_true(c.reason.find("wave where cam") != std::string::npos);
     }
+    if (!r.all_calibrated) continue;
+    const Versus v = AgainstBound(r, sim, scene, 1.5);
+    std::printf("sparse:points=0 seed %d: centre error RMS %.3f mm, bound %.3f mm (%.2fx)\n", seed,
+                v.error_rms * 1e3, v.bound_rms * 1e3, v.error_rms / v.bound_rms);
+    e2 += v.error_rms * v.error_rms;
+    b2 += v.bound_rms * v.bound_rms;
   }
-  std::printf("sparse without points: %d of %d cameras calibrated\n", calibrated, total);
+  std::printf("sparse without points: %d of %d cameras calibrated, centre error / bound %.3f\n",
+              calibrated, total, std::sqrt(e2 / b2));
+  assert_int_equal(calibrated, total);
+  assert_true(std::sqrt(e2 / b2) <= 1.5);
 }
 
 }  // namespace

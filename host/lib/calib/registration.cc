@@ -351,17 +351,28 @@ class Registrar {
     const int nm = static_cast<int>(offsets_.size());
     std::vector<Eigen::Vector3d> xa, xb;
     std::vector<int> wand_corr;  // 1: a wand correspondence
+    // A 2-marker wand's frame enters under both labellings, half of them
+    // wrong: when every datum is such a pair (no points, every bearing
+    // defined), RANSAC samples whole (frame, labelling) pairs (ransac.h);
+    // from single correspondences its 2000 trials often ended on a wrong
+    // pose (sparse:points=0 seeds 1-8: 20 of 32 cameras placed, seed 4's
+    // three 2.3 m off; with blocks 28 of 32, none wrong)
+    bool blocks = opt_.labels_ambiguous && nm == 2;
     for (const RegistrationItem& it : items_) {
       const RegistrationView* va = ViewOf(it, a);
       const RegistrationView* vb = ViewOf(it, b);
       if (!va || !vb) continue;
       const int nk = it.is_point ? 1 : nm;
       const bool amb = !it.is_point && opt_.labels_ambiguous && nk == 2;
+      if (!amb) blocks = false;
       for (int h = 0; h < (amb ? 2 : 1); ++h) {
         for (int k = 0; k < nk; ++k) {
           const auto ba = Bearing(cameras_[a], va->uv[k]);
           const auto bb = Bearing(cameras_[b], vb->uv[h ? nk - 1 - k : k]);
-          if (!ba || !bb) continue;
+          if (!ba || !bb) {
+            blocks = false;
+            continue;
+          }
           xa.push_back(*ba);
           xb.push_back(*bb);
           wand_corr.push_back(it.is_point ? 0 : 1);
@@ -380,6 +391,7 @@ class Registrar {
           k * opt_.ransac_sigmas * opt_.pixel_sigma * std::sqrt(1 / (fa * fa) + 1 / (fb * fb));
       ro.max_trials = 2000;
       ro.seed = opt_.seed;
+      if (blocks) ro.sample_block = 2;
       RelativePoseResult r = EstimateRelativePose(xa, xb, ro);
       if (r.ok && (!rp.ok || r.num_inliers > rp.num_inliers)) rp = std::move(r);
     }
