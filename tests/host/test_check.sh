@@ -94,6 +94,16 @@ check "camera without a camera file: exit 1" [ "$rc" -eq 1 ]
 check "... PROBLEM with its $n3 rows" grep -q "^PROBLEM: blobs.csv: $n3 rows of camera 3, which has no camera file (cameras/cam3.yaml)" "$T/out"
 check "... 1 problem" grep -q "^check: 1 problem(s) stop a calibration" "$T/out"
 
+# ---- an unreadable camera file: the problem names it, no numbering warnings ----
+cp -r "$T/ch" "$T/badcam"
+echo "garbage: [" >"$T/badcam/cameras/cam1.yaml"
+"$BIN/vsncal" check "$T/badcam" >"$T/out" 2>&1
+rc=$?
+cat "$T/out"
+check "unreadable cam1.yaml: exit 1" [ "$rc" -eq 1 ]
+check "... PROBLEM naming cameras/cam1.yaml" grep -q "^PROBLEM: .*/cameras/cam1.yaml: " "$T/out"
+check "... no camera file called missing or not read" bash -c "! grep -q 'is not read\|is missing' '$T/out'"
+
 # ---- a blob outside its image ----
 cp -r "$T/ch" "$T/outside"
 awk -F, -v OFS=, 'NR > 1 && $2 == 2 && !done {$3 = 700.5; done = 1} {print}' "$T/ch/blobs.csv" \

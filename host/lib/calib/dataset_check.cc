@@ -83,8 +83,9 @@ class Checker {
   // ---- the folder's files; camera files and their numbering ----
   void Files() {
     std::string err;
-    if (!ReadCameraFolder(dir_ + "/cameras", &cameras_, &err)) {
-      Problem(err);
+    const bool cameras_read = ReadCameraFolder(dir_ + "/cameras", &cameras_, &err);
+    if (!cameras_read) {
+      Problem(err);  // names the file that could not be read
       cameras_.clear();
     }
     if (!ReadWandFile(dir_ + "/wand.yaml", &wand_, &err)) Problem(err);
@@ -95,7 +96,9 @@ class Checker {
       char tail = 0;
       if (std::sscanf(name.c_str(), "cam%d.yam%c", &id, &tail) == 2 && tail == 'l' &&
           name == Cam(id) + ".yaml") {
-        if (id >= m)
+        // a numbering gap; not when a file could not be read (the problem
+        // above names it, and every camera would be called missing)
+        if (id >= m && cameras_read)
           Warning(
               Printf("cameras/%s is not read: the camera files stop at cam%d.yaml (cam%d.yaml "
                      "is missing; the numbers must run 0..M-1 without a gap)",
