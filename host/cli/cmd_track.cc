@@ -76,7 +76,8 @@ void PrintHelp(FILE* out) {
       "                     for capture: PORT alone binds 127.0.0.1, ADDR:PORT needs the\n"
       "                     token of the URL printed at start\n"
       "  --calib-dir DIR    where a corrected calibration is written, as calibration-NNNN.yaml\n"
-      "                     (never over an existing one; default: --calib's folder)\n"
+      "                     (never over an existing one; created at start if missing;\n"
+      "                     default: --calib's folder)\n"
       "  --status-csv FILE  the calibration monitor's state per camera and second:\n"
       "                     t_realtime_us,camera,state,rms_px,offset_px,correction_deg,\n"
       "                     correction_mm (also published as vsn.calib_status_t on\n"
@@ -279,9 +280,29 @@ int RunTrackCommand(int argc, char** argv) {
     status_csv = status_csv_file.file();
     std::fputs(CalibStatusCsvHeader(), status_csv);
   }
-  if (calib_dir.empty()) {
+  const bool calib_dir_given = !calib_dir.empty();
+  if (!calib_dir_given) {
     const size_t slash = calib_path.find_last_of('/');
     calib_dir = slash == std::string::npos ? "." : calib_path.substr(0, std::max<size_t>(slash, 1));
+  }
+  // checked now, not at the first change hours into a session ("/." makes a
+  // plain file fail with ENOTDIR): a given --calib-dir is created if need be
+  // and must be a writable folder; the default (the calibration's folder)
+  // may be read-only, which is said once
+  if (monitor_on && calib_dir_given && !MakeDirs(calib_dir, &error)) {
+    std::fprintf(stderr, "vsncal track: --calib-dir %s\n", error.c_str());
+    return 1;
+  }
+  if (monitor_on && access((calib_dir + "/.").c_str(), W_OK) != 0) {
+    if (calib_dir_given) {
+      std::fprintf(stderr, "vsncal track: --calib-dir %s: not a writable folder (%s)\n",
+                   calib_dir.c_str(), std::strerror(errno));
+      return 1;
+    }
+    std::fprintf(stderr,
+                 "vsncal track: warning: %s is not writable (%s): a corrected calibration "
+                 "cannot be written there; give --calib-dir\n",
+                 calib_dir.c_str(), std::strerror(errno));
   }
 
   TrackStreamOptions opt;

@@ -69,6 +69,12 @@ check "a second run adds files ($n0 -> $n1), calibration-0001.yaml unchanged" \
 "$BIN/vsncal" track --calib "$T/ds/calibration.yaml" --log "$T/bump.lcmlog" --no-monitor \
   --status-csv "$T/x.csv" >"$T/e.txt" 2>&1
 check "--no-monitor with --status-csv: exit 2, no CSV" "[ $? -eq 2 ] && [ ! -e '$T/x.csv' ]"
+: >"$T/plain_file"
+"$BIN/vsncal" track --calib "$T/ds/calibration.yaml" --log "$T/bump.lcmlog" \
+  --calib-dir "$T/plain_file/sub" >"$T/e.txt" 2>&1
+check "--calib-dir under a plain file: exit 1 at start, names the folder" \
+  "[ $? -eq 1 ] && grep -q 'calib-dir .*plain_file' '$T/e.txt' && ! grep -q 'frames' '$T/e.txt'"
+check "... a missing --calib-dir was created ($T/new)" "[ -d '$T/new' ]"
 "$BIN/vsnsim" --preset paper8 --rigid-body 5 --frames 10 --bump 3:x:0.5:5 --log "$T/x.lcmlog" \
   >"$T/e.txt" 2>&1
 check "bad --bump: exit 2, names the value, no log" \
