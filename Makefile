@@ -185,20 +185,20 @@ include tests/module.mk
 all: $(BINARIES) $(PY_GEN_STAMP)
 
 deps:
-	@s=$$(date +%s); bash tools/deps.sh || exit 1; echo "make deps: $$(($$(date +%s) - s)) s"
+	@$(call TIMED,make deps:,bash tools/deps.sh)
 
 # The README's test command: deps, an ASan+UBSan build of everything, the
 # fuzzers (run on their corpora by a test), the release binaries and their man
 # pages, every test.
 # Each step prints its wall time ("make test: STEP N s"), so a run that is
-# stopped part-way shows where the time went.
-TIMED = s=$$(date +%s); $(2) || exit 1; echo "make test: $(1) $$(($$(date +%s) - s)) s"
+# stopped part-way shows where the time went. $(call TIMED,LABEL,COMMAND)
+TIMED = s=$$(date +%s); $(2) || exit 1; echo "$(1) $$(($$(date +%s) - s)) s"
 test: deps
-	@$(call TIMED,asan build,$(MAKE) --no-print-directory MODE=asan test-build)
-	@$(call TIMED,fuzz build,$(MAKE) --no-print-directory MODE=fuzz fuzzers)
-	@$(call TIMED,release build,$(MAKE) --no-print-directory MODE=release all)
-	@$(call TIMED,man pages,$(MAKE) --no-print-directory MODE=release man)
-	@$(call TIMED,tests,bash tools/run_tests.sh $(BUILD)/asan)
+	@$(call TIMED,make test: asan build,$(MAKE) --no-print-directory MODE=asan test-build)
+	@$(call TIMED,make test: fuzz build,$(MAKE) --no-print-directory MODE=fuzz fuzzers)
+	@$(call TIMED,make test: release build,$(MAKE) --no-print-directory MODE=release all)
+	@$(call TIMED,make test: man pages,$(MAKE) --no-print-directory MODE=release man)
+	@$(call TIMED,make test: tests,bash tools/run_tests.sh $(BUILD)/asan)
 
 # The README's demo: the paper8 scene simulated, calibrated, compared with the truth.
 demo: deps

@@ -128,9 +128,9 @@ void test_ambiguous_blocks(void** /*state*/) {
   for (size_t f = 0; f + 1 < d.xa.size(); f += 2) {
     for (int h = 0; h < 2; ++h) {
       xa.push_back(d.xa[f]);
-      xb.push_back(d.xb[f + (h ? 1 : 0)]);
+      xb.push_back(d.xb[f + h]);
       xa.push_back(d.xa[f + 1]);
-      xb.push_back(d.xb[f + (h ? 0 : 1)]);
+      xb.push_back(d.xb[f + 1 - h]);
     }
   }
   vsn::RansacOptions opt;
@@ -147,7 +147,8 @@ void test_ambiguous_blocks(void** /*state*/) {
       "%.2e rad; single correspondences %d trials\n",
       blocks.num_trials, blocks.num_inliers, er, et, single.num_trials);
   assert_true(er < 5e-3 && et < 2e-2);
-  // every right labelling is kept (a wrong one fits only near the epipolar line)
+  // nearly every right labelling is kept, at least 190 of the 200 (a wrong
+  // one fits only near the epipolar line)
   int right = 0;
   for (size_t i = 0; i < xa.size(); i += 4) right += blocks.inliers[i] && blocks.inliers[i + 1];
   assert_true(right >= 190);

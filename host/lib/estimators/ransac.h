@@ -75,8 +75,8 @@ RansacReport<Estimator> Ransac(const std::vector<typename Estimator::X_t>& X,
   const int block = std::max(1, opt.sample_block);
   const int num_blocks = n / block;
   const int sample_blocks = (s + block - 1) / block;  // blocks per sample
-  if (n < s || Y.size() != X.size() || !(opt.max_error > 0) || n % block != 0 ||
-      num_blocks < sample_blocks)
+  // (num_blocks >= sample_blocks implies n >= s)
+  if (Y.size() != X.size() || !(opt.max_error > 0) || n % block != 0 || num_blocks < sample_blocks)
     return rep;
 
   const double t2 = opt.max_error * opt.max_error;
