@@ -129,7 +129,7 @@ void test_drift_followed_within_bound(void** /*state*/) {
         in_use[c] = r.filtered_poses[c];
         (Drifting(c) ? applied : applied_still)++;
       }
-      const double e = vsn::RefineTangent(vsn::sim::CameraPoseAt(scene, c, f.trigger), in_use[c])
+      const double e = vsn::PoseTangent(vsn::sim::CameraPoseAt(scene, c, f.trigger), in_use[c])
                            .head<3>()
                            .norm() *
                        kRad;
@@ -147,7 +147,7 @@ void test_drift_followed_within_bound(void** /*state*/) {
     const Eigen::MatrixXd P = bound.PoseCovariance();
     int still = 0;
     for (int c = 0; c < M; ++c) {
-      const Eigen::Matrix<double, 6, 1> d = vsn::RefineTangent(truth.poses[c], est.poses()[c]);
+      const Eigen::Matrix<double, 6, 1> d = vsn::PoseTangent(truth.poses[c], est.poses()[c]);
       const Eigen::Matrix<double, 6, 6> B = bound.CameraCovariance(c);
       const double nees = d.dot(B.ldlt().solve(d));
       nees_all += nees;

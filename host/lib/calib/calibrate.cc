@@ -8,16 +8,17 @@
 #include <memory>
 #include <optional>
 
+#include "host/lib/calib/camera_notes.h"
+#include "host/lib/calib/camera_recovery.h"
 #include "host/lib/calib/frame_init.h"
 #include "host/lib/calib/metrics.h"
 #include "host/lib/calib/pair_init.h"
-#include "host/lib/optim/frame_fit.h"
-#include "host/lib/calib/registration.h"
-#include "host/lib/estimators/resection.h"
-#include "host/lib/optim/standardized_residuals.h"
 #include "host/lib/calib/pairwise.h"
+#include "host/lib/calib/registration.h"
 #include "host/lib/calib/verdict.h"
 #include "host/lib/calib/world_frame.h"
+#include "host/lib/optim/frame_fit.h"
+#include "host/lib/optim/standardized_residuals.h"
 
 namespace vsn {
 
@@ -120,174 +121,10 @@ void UpdateActivity(const CalibrateOptions& opt, BundleState* st) {
   }
 }
 
-// Cameras that the robust pass could not reconcile (typically a wrong
-// pairwise pose chained in): most of their observations came out as
-// outliers. They are re-initialised by resection, PnP RANSAC on the wand
-// markers that the other cameras determine; returns how many.
-int Resection(const CalibrateOptions& opt, double sigma, const std::vector<char>& reachable,
-              BundleState* st) {
-  const int m = static_cast<int>(st->cameras.size());
-  std::vector<int> n_all(m, 0), n_in(m, 0);
-  for (const BundleObservation& o : st->obs) {
-    if (o.partial || !st->frames[o.frame_index].active) continue;
-    ++n_all[o.camera];
-    if (o.inlier && st->camera_active[o.camera]) ++n_in[o.camera];
-  }
-  int fixed = 0;
-  for (int c = 0; c < m; ++c) {
-    if (st->PoseFixed(c) || !reachable[c] || n_all[c] < opt.min_camera_observations) continue;
-    if (n_in[c] >= 0.5 * n_all[c]) continue;
-    std::vector<Eigen::Vector3d> X;
-    std::vector<Eigen::Vector2d> uv;
-    std::vector<int> which;
-    for (size_t i = 0; i < st->obs.size(); ++i) {
-      const BundleObservation& o = st->obs[i];
-      if (o.camera != c || o.partial || !st->frames[o.frame_index].active) continue;
-      const auto ray = st->cameras[c].CamFromImg(o.uv);
-      if (!ray || !(ray->z() > 0.05)) continue;
-      X.push_back(st->Marker(o.frame_index, o.marker));
-      uv.push_back(o.uv);
-      which.push_back(static_cast<int>(i));
-    }
-    if (X.size() < 12) continue;
-    ResectionOptions ro;
-    ro.threshold_px = 4 * std::max(sigma, 0.5);
-    ro.max_trials = 500;
-    ro.min_inliers = opt.min_camera_observations;
-    Rigid3d pose;
-    if (!ResectCamera(st->cameras[c], X, uv, ro, &pose)) continue;
-    st->cam_from_ref[c] = pose;
-    st->camera_active[c] = 1;
-    for (int i : which) st->obs[i].inlier = true;
-    ++fixed;
-  }
-  return fixed;
-}
-
-// How a camera's initial pose was found through the vision graph.
-std::string InitDescription(const ShortestPaths& paths, int c) {
-  if (c == paths.reference) return "reference camera";
-  if (!paths.Reachable(c)) return "";
-  std::vector<int> chain;
-  for (int k = c; k >= 0; k = paths.parent[k]) chain.push_back(k);
-  std::string s = "vision graph: ";
-  for (size_t i = chain.size(); i-- > 0;) s += std::to_string(chain[i]) + (i ? "-" : "");
-  char buf[64];
-  std::snprintf(buf, sizeof buf, " (pairwise RMS sum %.3g px)", paths.distance[c]);
-  return s + buf;
-}
-
-// The registration's items: every frame's full views, every unpaired point.
-std::vector<RegistrationItem> RegistrationItems(const WandObservations& full_views,
-                                                const std::vector<UnpairedObservation>& points,
-                                                int m, int nm) {
-  std::vector<RegistrationItem> items;
-  for (auto& [f, views] : GroupFullViews(full_views, m, nm)) {
-    (void)f;
-    if (views.size() < 2) continue;
-    RegistrationItem item;
-    item.views = std::move(views);
-    items.push_back(std::move(item));
-  }
-  for (size_t i = 0; i < points.size();) {
-    RegistrationItem item;
-    item.is_point = true;
-    size_t j = i;
-    for (; j < points.size() && points[j].point == points[i].point; ++j)
-      item.views.push_back(RegistrationView{points[j].camera, {points[j].uv}});
-    if (item.views.size() >= 2) items.push_back(std::move(item));
-    i = j;
-  }
-  return items;
-}
-
 // Per-coordinate sigma of the residuals at the start (robust), for the
 // first robust pass's loss scale.
 double InitialSigma(const BundleState& st) {
   return RobustSigmaOf(StandardizeResiduals(st));
-}
-
-// Cameras that have an initial pose (or none) but are out of the problem:
-// registered again by resection on what the active cameras triangulate
-// (registration.h); their observations become inliers again. Returns how
-// many came back.
-int RecoverCameras(const CalibrateOptions& opt, const WandObservations& full_views,
-                   const Dataset& ds, std::vector<std::optional<Rigid3d>>& initial, double sigma,
-                   BundleState* st, CalibrationResult* R) {
-  const int m = static_cast<int>(st->cameras.size());
-  if (st->NumActiveCameras() < 2) return 0;
-  std::vector<std::optional<Rigid3d>> poses(m);
-  bool any = false;
-  for (int c = 0; c < m; ++c) {
-    if (st->camera_active[c])
-      poses[c] = st->cam_from_ref[c];
-    else
-      any = true;
-  }
-  if (!any) return 0;
-  RegistrationOptions ro;
-  ro.pixel_sigma = std::max(sigma, 0.3);
-  ro.labels_ambiguous = full_views.labels_ambiguous;
-  ro.seed = opt.seed;
-  const RegistrationResult rr =
-      RegisterCameras(st->cameras, RegistrationItems(full_views, ds.points, m, ds.wand.markers),
-                      st->offsets, st->reference, poses, ro);
-  int n = 0;
-  for (int c = 0; c < m; ++c) {
-    if (st->camera_active[c] || !rr.cam_from_ref[c]) continue;
-    st->cam_from_ref[c] = *rr.cam_from_ref[c];
-    st->camera_active[c] = 1;
-    for (BundleObservation& o : st->obs)
-      if (o.camera == c) o.inlier = true;
-    R->cameras[c].init = (initial[c] ? "recovered: " : "") + rr.how[c];
-    initial[c] = rr.cam_from_ref[c];
-    ++n;
-  }
-  if (opt.verbose && n > 0)
-    std::fprintf(stderr, "calibrate: %d camera(s) registered again by resection\n", n);
-  return n;
-}
-
-// "; shares 4 whole-wand frames with cam3 and 2 with cam1: wave where cam2
-// and cam3 both see the wand (4 frames, need about 6)" for a camera left out.
-std::string Advice(const CalibrationResult& R, int c, int nm) {
-  const int m = R.num_cameras;
-  if (R.common_frames.rows() != m) return "";
-  std::vector<std::pair<int, int>> partners;  // (-frames, camera)
-  for (int o = 0; o < m; ++o)
-    if (o != c && R.common_frames(c, o) > 0) partners.emplace_back(-R.common_frames(c, o), o);
-  std::sort(partners.begin(), partners.end());
-  // a resection needs about 12 marker correspondences with the others
-  const int need = (12 + nm - 1) / nm;
-  const std::string name = "cam" + std::to_string(c);
-  if (partners.empty())
-    return "; it shares no whole-wand frame with another camera: wave where " + name +
-           " and a neighbour both see the whole wand (need about " + std::to_string(need) +
-           " frames)";
-  std::string s = "; shares";
-  for (size_t i = 0; i < partners.size() && i < 3; ++i)
-    s += (i ? (i + 1 == std::min<size_t>(3, partners.size()) ? " and " : ", ") : " ") +
-         std::to_string(-partners[i].first) + (i ? "" : " whole-wand frames") + " with cam" +
-         std::to_string(partners[i].second);
-  // The link to the calibrated cameras is what is missing.
-  int best = -1, n = 0;
-  for (int o = 0; o < m; ++o)
-    if (o != c && R.cameras[o].calibrated && (best < 0 || R.common_frames(c, o) > n)) {
-      best = o;
-      n = R.common_frames(c, o);
-    }
-  if (best < 0) {
-    best = partners[0].second;
-    n = -partners[0].first;
-  }
-  if (n == 0)
-    return s + ": wave where " + name +
-           " and a calibrated camera both see the whole wand (need "
-           "about " +
-           std::to_string(need) + " frames)";
-  s += ": wave where " + name + " and cam" + std::to_string(best) + " both see the wand (" +
-       std::to_string(n) + " frames, need about " + std::to_string(std::max(need, n + 1)) + ")";
-  return s;
 }
 
 // Observations whose marker does not project (behind its camera, e.g. a
@@ -365,6 +202,7 @@ class Pipeline {
   void RecoveryStage();
   // 6-7. The final pass: squared loss on the inliers (the ML estimate).
   void FinalStage();
+  BundleOptions FinalOptions() const;
   // 9a. The cameras' covariance at the solution.
   void CovarianceStage();
   // Per camera: calibrated, or why not and what to do.
@@ -797,7 +635,7 @@ void Pipeline::ResectionStage() {
   if (st_.NumActiveFrames() == 0) return;
   std::vector<char> reachable(m_, 0);
   for (int c = 0; c < m_; ++c) reachable[c] = initial_[c].has_value();
-  const int fixed = Resection(opt_, sigma_, reachable, &st_);
+  const int fixed = ResectLostCameras(opt_, sigma_, reachable, &st_);
   if (fixed == 0) return;
   if (opt_.verbose)
     std::fprintf(stderr, "calibrate: %d camera(s) re-initialised by resection\n", fixed);
@@ -819,9 +657,7 @@ void Pipeline::RecoveryStage() {
   timer_->Done("recovery");
 }
 
-void Pipeline::FinalStage() {
-  BundleState& st = st_;
-  if (!(st.NumActiveFrames() > 0 && st.NumActiveCameras() >= 2)) return;
+BundleOptions Pipeline::FinalOptions() const {
   BundleOptions fo;
   fo.loss = LossKind::kSquared;
   fo.refine_intrinsics = opt_.refine_intrinsics;
@@ -832,6 +668,13 @@ void Pipeline::FinalStage() {
   fo.ceres_solver = opt_.ceres_solver;
   fo.use_ceres = opt_.ceres_ba;
   fo.verbose = opt_.verbose;
+  return fo;
+}
+
+void Pipeline::FinalStage() {
+  BundleState& st = st_;
+  if (!(st.NumActiveFrames() > 0 && st.NumActiveCameras() >= 2)) return;
+  const BundleOptions fo = FinalOptions();
   BundleSummary bs;
   final_ok_ = SolveChecked(fo, &st, &bs);
   // Outliers once more at the solution; when the inlier set changes the
@@ -886,7 +729,7 @@ void Pipeline::CameraStatusStage() {
   // What to do about each camera left out: whom it shares whole-wand frames
   // with, and where to wave.
   for (int c = 0; c < m_; ++c)
-    if (!R_.cameras[c].calibrated) R_.cameras[c].reason += Advice(R_, c, nm_);
+    if (!R_.cameras[c].calibrated) R_.cameras[c].reason += LeftOutAdvice(R_, c, nm_);
   // Reasons for cameras with no full-wand frames at all are more telling.
   std::vector<int> full_frames(m_, 0);
   for (const MarkerObservation& o : full_views_.obs)

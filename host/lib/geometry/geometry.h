@@ -30,4 +30,22 @@ struct Rigid3d {
   Eigen::Vector3d Center() const { return -(rotation.conjugate() * translation); }
 };
 
+// A pose's change in the tangent of every interface (optim/bundle.h): d = [w, dt]
+// with b = Exp(w) a (w a rotation vector, left increment), t_b = t_a + dt.
+inline Eigen::Matrix<double, 6, 1> PoseTangent(const Rigid3d& a, const Rigid3d& b) {
+  const Eigen::AngleAxisd aa(b.rotation * a.rotation.conjugate());
+  Eigen::Matrix<double, 6, 1> d;
+  d.head<3>() = aa.angle() * aa.axis();
+  d.tail<3>() = b.translation - a.translation;
+  return d;
+}
+// Its inverse: the pose a moved by d.
+inline Rigid3d PoseStep(const Rigid3d& a, const Eigen::Matrix<double, 6, 1>& d) {
+  const Eigen::Vector3d w = d.head<3>();
+  const double angle = w.norm();
+  const Eigen::Quaterniond dq = angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle))
+                                          : Eigen::Quaterniond::Identity();
+  return Rigid3d((dq * a.rotation).normalized(), a.translation + d.tail<3>());
+}
+
 }  // namespace vsn

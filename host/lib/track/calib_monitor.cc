@@ -402,7 +402,7 @@ void CalibMonitor::ApplyRefinement(const RefineResult& r, int64_t trigger, int64
     const Rigid3d old = tracker_->pose(c);
     if (!RefineSignificant(old, pose, cov, opt_.refine.significance_chi2))
       continue;  // within its noise: kept
-    const Eigen::Matrix<double, 6, 1> d = RefineTangent(old, pose);
+    const Eigen::Matrix<double, 6, 1> d = PoseTangent(old, pose);
     tracker_->SetCameraPose(c, pose);
     pose_version_[c]++;
     CameraCalibration& cc = calib_.cameras[c];

@@ -264,8 +264,8 @@ bool Covariance(const JobProblem& p, double sigma, std::vector<Eigen::Matrix<dou
       Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
       d[j] = kEps;
       std::vector<Rigid3d> a = poses, b = poses;
-      a[i] = RefineStep(poses[i], d);
-      b[i] = RefineStep(poses[i], -d);
+      a[i] = PoseStep(poses[i], d);
+      b[i] = PoseStep(poses[i], -d);
       G.col(col + j) = (Gauge(p.c0, a) - Gauge(p.c0, b)) / (2 * kEps);
     }
   }
@@ -430,7 +430,7 @@ bool SolveRefineJob(const RefineJob& job, const CalibRefineOptions& options, Ref
 
 bool RefineSignificant(const Rigid3d& in_use, const Rigid3d& estimate,
                        const Eigen::Matrix<double, 6, 6>& cov, double chi2, double* m2_out) {
-  const Eigen::Vector3d w = RefineTangent(in_use, estimate).head<3>();
+  const Eigen::Vector3d w = PoseTangent(in_use, estimate).head<3>();
   const Eigen::LDLT<Eigen::Matrix3d> ldlt(cov.topLeftCorner<3, 3>());
   const double m2 = ldlt.info() == Eigen::Success ? w.dot(ldlt.solve(w)) : 0;
   if (m2_out) *m2_out = m2;
@@ -492,7 +492,7 @@ void CalibRefiner::Finish(int64_t t_us, const std::vector<Rigid3d>& in_use,
     const RefineJob& job = *r->job;
     for (size_t c = 0; c < r->active.size(); ++c) {
       if (!r->active[c] || job.prior_cov.rows() < static_cast<int>(6 * c + 6)) continue;
-      const Eigen::Vector3d w = RefineTangent(job.poses[c], r->poses[c]).head<3>();
+      const Eigen::Vector3d w = PoseTangent(job.poses[c], r->poses[c]).head<3>();
       const Eigen::Matrix3d Pw = job.prior_cov.block<3, 3>(6 * c, 6 * c);
       const Eigen::LDLT<Eigen::Matrix3d> l(Pw);
       if (l.info() == Eigen::Success && w.dot(l.solve(w)) > kGateChi2) {
@@ -544,13 +544,13 @@ void CalibRefiner::Finish(int64_t t_us, const std::vector<Rigid3d>& in_use,
     Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
     for (int i = 6; i < n; i += 6) {
       const int o = idx[i] / 6;
-      d.segment<6>(i) = RefineTangent(now.poses()[o], in_use[o]);
+      d.segment<6>(i) = PoseTangent(now.poses()[o], in_use[o]);
     }
     const Eigen::Matrix<double, 6, 6> Lcc =
         0.5 * (L.topLeftCorner<6, 6>() + L.topLeftCorner<6, 6>().transpose());
     const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> lc(Lcc);
     const Eigen::Matrix<double, 6, 1> rhs = L.topRows<6>() * d;
-    r->filtered_poses[c] = RefineStep(now.poses()[c], -lc.solve(rhs));
+    r->filtered_poses[c] = PoseStep(now.poses()[c], -lc.solve(rhs));
     r->filtered_cov[c] = lc.solve(Eigen::Matrix<double, 6, 6>::Identity());
   }
 }

@@ -18,22 +18,6 @@ Eigen::MatrixXd Symmetric(const Eigen::MatrixXd& m) {
 
 }  // namespace
 
-Eigen::Matrix<double, 6, 1> RefineTangent(const Rigid3d& a, const Rigid3d& b) {
-  const Eigen::AngleAxisd aa(b.rotation * a.rotation.conjugate());
-  Eigen::Matrix<double, 6, 1> d;
-  d.head<3>() = aa.angle() * aa.axis();
-  d.tail<3>() = b.translation - a.translation;
-  return d;
-}
-
-Rigid3d RefineStep(const Rigid3d& a, const Eigen::Matrix<double, 6, 1>& d) {
-  const Eigen::Vector3d w = d.head<3>();
-  const double angle = w.norm();
-  const Eigen::Quaterniond dq = angle > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle))
-                                          : Eigen::Quaterniond::Identity();
-  return Rigid3d((dq * a.rotation).normalized(), a.translation + d.tail<3>());
-}
-
 Eigen::Matrix<double, 6, 6> DriftFilter::TangentCovariance(const Rigid3d& pose, double sd_rot,
                                                            double sd_pos) {
   // (w, dC) -> (w, dt): t = -R C, so dt = [w]x t - R dC = -[t]x w - R dC.
@@ -70,7 +54,7 @@ void DriftFilter::Predict(double t_s) {
   const double dt = t_s - t_s_;
   if (!(dt > 0)) return;
   const int M = n();
-  for (int c = 0; c < M; ++c) poses_[c] = RefineStep(poses_[c], dt * v_.segment<6>(6 * c));
+  for (int c = 0; c < M; ++c) poses_[c] = PoseStep(poses_[c], dt * v_.segment<6>(6 * c));
   // F = [I dt I; 0 I].
   const Eigen::MatrixXd Pxx = P_.topLeftCorner(6 * M, 6 * M);
   const Eigen::MatrixXd Pxv = P_.topRightCorner(6 * M, 6 * M);
@@ -112,7 +96,7 @@ bool DriftFilter::Update(const std::vector<char>& active, const std::vector<Rigi
   int row = 0;
   for (int c = 0; c < M; ++c) {
     if (!active[c]) continue;
-    da.segment<6>(row) = RefineTangent(poses_[c], posterior[c]);
+    da.segment<6>(row) = PoseTangent(poses_[c], posterior[c]);
     row += 6;
   }
   const Eigen::MatrixXd Paa_post = Symmetric(posterior_cov(a, a));
@@ -131,7 +115,7 @@ bool DriftFilter::Update(const std::vector<char>& active, const std::vector<Rigi
   for (size_t i = 0; i < u.size();) {
     const int k = u[i];
     if (k < 6 * M) {  // an inactive camera's pose: 6 consecutive entries
-      poses_[k / 6] = RefineStep(poses_[k / 6], du.segment<6>(static_cast<int>(i)));
+      poses_[k / 6] = PoseStep(poses_[k / 6], du.segment<6>(static_cast<int>(i)));
       i += 6;
     } else {
       v_[k - 6 * M] += du[static_cast<int>(i)];

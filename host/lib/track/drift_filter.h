@@ -31,10 +31,7 @@
 
 namespace vsn {
 
-// A pose's change in the tangent above: b = Exp(w) a, dt = t_b - t_a.
-Eigen::Matrix<double, 6, 1> RefineTangent(const Rigid3d& a, const Rigid3d& b);
-// Its inverse: the pose a moved by d.
-Rigid3d RefineStep(const Rigid3d& a, const Eigen::Matrix<double, 6, 1>& d);
+// A pose's change in that tangent: PoseTangent / PoseStep (geometry.h).
 
 struct DriftModel {
   double rate_deg_per_min = 0.1;  // rotation rate, sd per axis; its change per minute
