@@ -969,6 +969,48 @@ void test_new_options_deterministic(void** /*state*/) {
   RemoveDir(d3);
 }
 
+// noise_seed: the same scene, wand path and true pixels with fresh noise
+// (0: the scene's own); kept by the scene file.
+void test_noise_seed(void** /*state*/) {
+  const std::string spec = "ring:cameras=4,frames=300,clean=1,noise=0.5";
+  const SimResult a = MustSimulate(MustPreset(spec)),
+                  zero = MustSimulate(MustPreset(spec + ",noise_seed=0")),
+                  b = MustSimulate(MustPreset(spec + ",noise_seed=7"));
+  assert_int_equal(a.truth.blobs.size(), zero.truth.blobs.size());
+  for (size_t i = 0; i < a.truth.blobs.size(); ++i)
+    assert_true(a.truth.blobs[i].uv == zero.truth.blobs[i].uv);
+  // matched by (frame, camera, marker): the same true pixels, other noise
+  std::map<std::tuple<int64_t, int, int>, const Truth::LabelledBlob*> in_a;
+  for (const auto& t : a.truth.blobs) in_a[{t.frame, t.camera, t.marker}] = &t;
+  int matched = 0, differ = 0;
+  double ss = 0;
+  for (const auto& t : b.truth.blobs) {
+    const auto it = in_a.find({t.frame, t.camera, t.marker});
+    if (it == in_a.end()) continue;
+    ++matched;
+    assert_true((t.uv_true - it->second->uv_true).norm() < 1e-9);
+    differ += (t.uv - it->second->uv).norm() > 1e-3 ? 1 : 0;
+    ss += (t.uv - t.uv_true).squaredNorm();
+  }
+  assert_true(matched > 0.99 * static_cast<double>(a.truth.blobs.size()));
+  assert_true(differ > 0.99 * matched);
+  const double sigma = std::sqrt(ss / (2.0 * matched));
+  std::printf("noise_seed 7: %d blobs matched, noise sigma %.3f px (scene 0.5)\n", matched, sigma);
+  assert_true(std::abs(sigma - 0.5) < 0.02);
+  // the scene file keeps it
+  const std::string dir = TempDir();
+  std::string err;
+  Scene back;
+  assert_true(WriteScene(dir + "/scene.yaml", MustPreset(spec + ",noise_seed=7"), &err));
+  assert_true(LoadScene(dir + "/scene.yaml", &back, &err));
+  assert_int_equal(back.imperfections.noise_seed, 7);
+  const SimResult c = MustSimulate(back);
+  assert_int_equal(c.truth.blobs.size(), b.truth.blobs.size());
+  for (size_t i = 0; i < c.truth.blobs.size(); ++i)
+    assert_true((c.truth.blobs[i].uv - b.truth.blobs[i].uv).norm() < 1e-6);
+  RemoveDir(dir);
+}
+
 }  // namespace
 
 int main(void) {
@@ -998,6 +1040,7 @@ int main(void) {
       cmocka_unit_test(test_misplaced),
       cmocka_unit_test(test_intrinsics_error),
       cmocka_unit_test(test_new_options_deterministic),
+      cmocka_unit_test(test_noise_seed),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -487,6 +487,9 @@ bool PresetScene(const std::string& spec, Scene* scene, std::string* error) {
   Imperfections& imp = s.imperfections;
   if (clean) imp = Imperfections();
   double clock = -1, rate_ppm = -1;
+  int64_t noise_seed = static_cast<int64_t>(imp.noise_seed);
+  if (!GetInt(&o, "noise_seed", 0, INT64_MAX, &noise_seed, error)) return false;
+  imp.noise_seed = static_cast<uint64_t>(noise_seed);
   if (!GetDouble(&o, "fps", &s.fps, error) || !GetDouble(&o, "noise", &imp.pixel_noise, error) ||
       !GetDouble(&o, "spurious", &imp.spurious_rate, error) ||
       !GetDouble(&o, "drop", &imp.drop_rate, error) ||

@@ -258,6 +258,12 @@ bool LoadScene(const std::string& path, Scene* scene, std::string* error) {
           !rd.Numbers(imp["rate_ppm"], "imperfections.rate_ppm", static_cast<int>(s.cameras.size()),
                       &p.rate_ppm, false))
         return false;
+      double noise_seed = 0;
+      if (!rd.Number(imp["noise_seed"], "imperfections.noise_seed", &noise_seed, false))
+        return false;
+      if (!(noise_seed >= 0) || noise_seed != std::floor(noise_seed) || noise_seed > 9.0e15)
+        return rd.Fail("imperfections.noise_seed", "must be a whole number >= 0");
+      p.noise_seed = static_cast<uint64_t>(noise_seed);
     }
     std::string why;
     if (!ValidateScene(s, &why)) {
@@ -319,6 +325,7 @@ bool WriteScene(const std::string& path, const Scene& s, std::string* error) {
      << "frame_drop_rate" << p.frame_drop_rate << "duplicate_rate" << p.duplicate_rate
      << "reorder_rate" << p.reorder_rate << "misplaced_rate" << p.misplaced_rate
      << "intrinsics_error" << p.intrinsics_error;
+  if (p.noise_seed) fs << "noise_seed" << static_cast<double>(p.noise_seed);
   if (!p.clock_offset_s.empty())
     WriteNumbers(fs, "clock_offset_s", p.clock_offset_s.data(),
                  static_cast<int>(p.clock_offset_s.size()));

@@ -141,6 +141,11 @@ double RoundToFloat(double x) {
   return static_cast<double>(f);
 }
 
+// The seed of the pixel noise and drops (Imperfections::noise_seed).
+uint64_t NoiseSeed(const Scene& scene) {
+  return scene.imperfections.noise_seed ? scene.imperfections.noise_seed : scene.seed;
+}
+
 // Applies drops, noise, spurious blobs, float rounding, raster order and the
 // blob cap to one camera-frame; appends to the dataset and truth lists.
 // Returns true when the cap was hit.
@@ -151,7 +156,7 @@ bool EmitCameraFrame(const Scene& scene, int camera, int64_t frame, uint64_t key
   const Imperfections& imp = scene.imperfections;
   const Camera& cam = scene.cameras[camera].camera;
   MergeClose(imp.merge_distance_px, projs);
-  Rng rng(Hash(scene.seed, kStreamNoise, key, static_cast<uint64_t>(camera)));
+  Rng rng(Hash(NoiseSeed(scene), kStreamNoise, key, static_cast<uint64_t>(camera)));
   // Misplacement has its own stream: it does not shift the noise draws.
   Rng mrng(Hash(scene.seed, kStreamMisplace, key, static_cast<uint64_t>(camera)));
   scratch->clear();
@@ -284,8 +289,8 @@ void SimulatePoints(const Scene& scene, const std::vector<CamCache>& caches,
       Eigen::Vector2d uv;
       double dist = 0;
       if (!ProjectCached(scene, caches[c], p, &uv, &dist)) continue;
-      Rng nrng(
-          Hash(scene.seed, kStreamPointNoise, static_cast<uint64_t>(k), static_cast<uint64_t>(c)));
+      Rng nrng(Hash(NoiseSeed(scene), kStreamPointNoise, static_cast<uint64_t>(k),
+                    static_cast<uint64_t>(c)));
       if (imp.drop_rate > 0 && nrng.Uniform() < imp.drop_rate) continue;
       if (imp.pixel_noise > 0) {
         uv.x() += imp.pixel_noise * nrng.Gaussian();

@@ -53,6 +53,10 @@ struct Imperfections {
                                 // (label -3; it stays a blob)
   double intrinsics_error = 0;  // the dataset's fx, fy are the true ones times (1 +- this), sign
                                 // random per camera; the simulation uses the true ones
+  // The pixel noise and the drops drawn from this seed instead of the
+  // scene's (0: the scene's): the same cameras, wand path and blobs' true
+  // pixels with fresh noise, for Monte Carlo runs of one scene.
+  uint64_t noise_seed = 0;
   // Free-running cameras (issue 22; Scene::free_running): per camera its
   // first frame's true time (s, in [0, 1/fps)) and its clock's rate error
   // (ppm). Empty = 0. With free_running, clock_offset_s is the offset of the
