@@ -357,13 +357,37 @@ void test_far_pair_more_starts(void** /*state*/) {
   }
 }
 
+// Annex seed 2's pair 6-12 is harder: most RANSAC runs give poses 16-60 deg
+// off, and the smallest median wand-length error can belong to a wrong
+// basin (RANSAC seeds 10, 22 and 34: the pair ended 34 deg off, failed, and
+// 135 deg off when that alone chose). An unconfirmed pair runs its pairwise
+// BA from the 3 best distinct candidates and keeps the lowest RMS: 9.8,
+// 22.5 and 10.9 deg, which the global BA then refines.
+void test_far_pair_ba_candidates(void** /*state*/) {
+  const AnnexPair pair = SimulateAnnexPair("annex:seed=2");
+  const vsn::sim::SimResult& sim = pair.sim;
+  for (uint64_t seed : {10, 22, 34}) {
+    vsn::PairwiseOptions o;
+    o.seed = seed;
+    vsn::PairCalibration p;
+    assert_true(vsn::CalibratePair(sim.dataset.cameras, pair.views, pair.a, pair.b,
+                                   sim.dataset.wand, o, &p));
+    const double deg =
+        Eigen::AngleAxisd(p.b_from_a.rotation * pair.truth.rotation.conjugate()).angle() * 180 /
+        M_PI;
+    std::printf("annex seed 2, pair 6-12, RANSAC seed %d: %.2f deg off, rms %.3f px\n",
+                static_cast<int>(seed), deg, p.rms_px);
+    assert_true(deg < 30.0);
+  }
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_noise_free_fisheye),   cmocka_unit_test(test_noise_free_pinhole),
-      cmocka_unit_test(test_noisy_and_too_few),    cmocka_unit_test(test_all_pairs),
-      cmocka_unit_test(test_two_marker_pair),      cmocka_unit_test(test_point_selection),
-      cmocka_unit_test(test_selection_comparison), cmocka_unit_test(test_far_pair_wand_rigidity),
-      cmocka_unit_test(test_far_pair_more_starts),
+      cmocka_unit_test(test_noise_free_fisheye),     cmocka_unit_test(test_noise_free_pinhole),
+      cmocka_unit_test(test_noisy_and_too_few),      cmocka_unit_test(test_all_pairs),
+      cmocka_unit_test(test_two_marker_pair),        cmocka_unit_test(test_point_selection),
+      cmocka_unit_test(test_selection_comparison),   cmocka_unit_test(test_far_pair_wand_rigidity),
+      cmocka_unit_test(test_far_pair_ba_candidates), cmocka_unit_test(test_far_pair_more_starts),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -23,6 +23,9 @@ namespace vsn {
 
 namespace {
 
+// Unconfirmed pairs: the pairwise BA from this many distinct candidate poses.
+constexpr int kPairBaCandidates = 3;
+
 // ---- index of full views ------------------------------------------------------
 
 // A camera's full view of a frame: obs.obs[first + k] is marker k. The mean
@@ -315,15 +318,24 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
   // ransac_good_spread), more seeds are tried: on annex seed 7 with other
   // noise, pair 6-12's first 8 runs all landed in wrong basins (medians
   // 0.69-1.07 or frames lost), the 11th found 0.14, camera 12 then ended
-  // 53 mm off instead of 440 mm.
-  Candidate best;
+  // 53 mm off instead of 440 mm. A pose that loses a tenth of the frames is
+  // not settled either, whatever its median: on annex seed 2 with other
+  // noise the best of the first 8 runs was 25 deg off with a median of 0.167
+  // keeping 250 of 300 frames (the right pose: 0.05, 286-300), and camera 12
+  // ended 9 m off with the verdict "usable". (A 2-marker wand's frames that
+  // both labellings fit count for neither, so there the median alone decides.)
+  std::vector<Candidate> cands;
+  size_t best_i = 0;  // the smallest spread so far
   bool confirmed = false;
   const int starts = std::max(1, opt.ransac_starts);
+  const size_t most = (9 * frames.size() + 9) / 10;
   auto more = [&](int start) {
     if (start < starts) return true;
     // no pose with consistent lengths yet (a far pair's RANSAC can land in
     // the wrong basins only): further seeds, up to ransac_max_starts
-    return start < opt.ransac_max_starts && !(best.spread <= opt.ransac_good_spread);
+    const bool settled = !cands.empty() && cands[best_i].spread <= opt.ransac_good_spread &&
+                         (ambiguous || cands[best_i].tri.size() >= most);
+    return start < opt.ransac_max_starts && !settled;
   };
   for (int start = 0; !confirmed && more(start); ++start) {
     ro.seed = opt.seed + static_cast<uint64_t>(start) * 0x9e3779b97f4a7c15ULL;
@@ -335,123 +347,177 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
     Candidate c;
     evaluate(rp, &c);
     if (c.tri.empty()) continue;
-    if (!best.tri.empty()) {
+    if (!cands.empty()) {
+      const Candidate& best = cands[best_i];
       const double angle =
           Eigen::AngleAxisd(c.unit.rotation * best.unit.rotation.conjugate()).angle();
-      const size_t most = (9 * frames.size() + 9) / 10;  // (never met by a 2-marker wand)
+      // (`most` is never met by a 2-marker wand)
       confirmed = angle < 2.0 * M_PI / 180 && c.spread < 1.25 * best.spread &&
                   best.spread < 1.25 * c.spread && c.tri.size() >= most && best.tri.size() >= most;
     }
-    if (best.tri.empty() || c.spread < best.spread) best = std::move(c);
+    cands.push_back(std::move(c));
+    if (cands.back().spread < cands[best_i].spread) best_i = cands.size() - 1;
   }
-  if (best.tri.empty() && !rp_why.empty()) {
-    out->why = "relative pose: " + rp_why;
+  if (cands.empty()) {
+    out->why = !rp_why.empty() ? "relative pose: " + rp_why
+                               : "0 frames fit the epipolar geometry (need " +
+                                     std::to_string(opt.min_used_frames) + ")";
     return false;
   }
 
-  // 4. scale from the wand length (eq. 9), length check
-  const Rigid3d unit = best.unit;
-  std::vector<std::vector<Eigen::Vector3d>>& pts = best.pts;
-  std::vector<double>& len = best.len;
-  std::vector<PairFrame>& tri = best.tri;
-  if (static_cast<int>(tri.size()) < opt.min_used_frames) {
-    out->why = std::to_string(tri.size()) + " frames fit the epipolar geometry (need " +
-               std::to_string(opt.min_used_frames) + ")";
-    return false;
-  }
-  const double scale = L / Median(len);
-  std::vector<double> rel(len.size());
-  for (size_t i = 0; i < len.size(); ++i) rel[i] = std::abs(len[i] * scale - L) / L;
-  const double tol = std::max(opt.length_tol, 3.0 * 1.4826 * Median(rel));
+  // Steps 4-6 on one candidate pose: the scale, the length check, the
+  // pairwise BA, the result in *out (its other fields as the caller set
+  // them; the lambda's `out`, not the function's).
+  auto finish = [&](Candidate& best, PairCalibration* out) -> bool {
+    // 4. scale from the wand length (eq. 9), length check
+    const Rigid3d unit = best.unit;
+    std::vector<std::vector<Eigen::Vector3d>>& pts = best.pts;
+    std::vector<double>& len = best.len;
+    std::vector<PairFrame>& tri = best.tri;
+    if (static_cast<int>(tri.size()) < opt.min_used_frames) {
+      out->why = std::to_string(tri.size()) + " frames fit the epipolar geometry (need " +
+                 std::to_string(opt.min_used_frames) + ")";
+      return false;
+    }
+    const double scale = L / Median(len);
+    std::vector<double> rel(len.size());
+    for (size_t i = 0; i < len.size(); ++i) rel[i] = std::abs(len[i] * scale - L) / L;
+    const double tol = std::max(opt.length_tol, 3.0 * 1.4826 * Median(rel));
 
-  // 5. pairwise bundle adjustment
-  PoseBlock pose_b(Rigid3d(unit.rotation, unit.translation * scale));
-  std::vector<int> used;  // index into tri
-  for (size_t i = 0; i < tri.size(); ++i)
-    if (!(rel[i] > tol)) used.push_back(static_cast<int>(i));
-  out->num_used_frames = static_cast<int>(used.size());
-  if (out->num_used_frames < opt.min_used_frames) {
-    out->why = std::to_string(used.size()) + " frames pass the wand-length check (need " +
-               std::to_string(opt.min_used_frames) + ")";
-    return false;
-  }
-  if (ba_max_frames > 0 && static_cast<int>(used.size()) > ba_max_frames) {
-    // the BA on the ba_max_frames most preferred (most spread) of them
-    std::nth_element(used.begin(), used.begin() + ba_max_frames, used.end(),
-                     [&](int i, int j) { return tri[i].priority < tri[j].priority; });
-    used.resize(ba_max_frames);
-    std::sort(used.begin(), used.end());
-  }
-  std::vector<std::array<double, 6>> wand_blocks;
-  for (int i : used) {
-    const Eigen::Vector3d A = pts[i][0] * scale;
-    const Eigen::Vector3d d = (pts[i][nm - 1] - pts[i][0]).normalized();
-    wand_blocks.push_back({A.x(), A.y(), A.z(), d.x(), d.y(), d.z()});
-  }
+    // 5. pairwise bundle adjustment
+    PoseBlock pose_b(Rigid3d(unit.rotation, unit.translation * scale));
+    std::vector<int> used;  // index into tri
+    for (size_t i = 0; i < tri.size(); ++i)
+      if (!(rel[i] > tol)) used.push_back(static_cast<int>(i));
+    out->num_used_frames = static_cast<int>(used.size());
+    if (out->num_used_frames < opt.min_used_frames) {
+      out->why = std::to_string(used.size()) + " frames pass the wand-length check (need " +
+                 std::to_string(opt.min_used_frames) + ")";
+      return false;
+    }
+    if (ba_max_frames > 0 && static_cast<int>(used.size()) > ba_max_frames) {
+      // the BA on the ba_max_frames most preferred (most spread) of them
+      std::nth_element(used.begin(), used.begin() + ba_max_frames, used.end(),
+                       [&](int i, int j) { return tri[i].priority < tri[j].priority; });
+      used.resize(ba_max_frames);
+      std::sort(used.begin(), used.end());
+    }
+    std::vector<std::array<double, 6>> wand_blocks;
+    for (int i : used) {
+      const Eigen::Vector3d A = pts[i][0] * scale;
+      const Eigen::Vector3d d = (pts[i][nm - 1] - pts[i][0]).normalized();
+      wand_blocks.push_back({A.x(), A.y(), A.z(), d.x(), d.y(), d.z()});
+    }
 
-  ceres::Problem::Options po;
-  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  ceres::QuaternionManifold quat;
-  ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::SphereManifold<3>> wand_manifold;
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  problem.AddParameterBlock(pose_b.q, 4, &quat);
-  problem.AddParameterBlock(pose_b.t, 3);
-  ordering->AddElementToGroup(pose_b.q, 1);
-  ordering->AddElementToGroup(pose_b.t, 1);
-  int num_obs = 0;  // 2-D observations in the BA
-  for (size_t u = 0; u < used.size(); ++u) {
-    double* w = wand_blocks[u].data();
-    problem.AddParameterBlock(w, 6, &wand_manifold);
-    ordering->AddElementToGroup(w, 0);
-    const PairFrame& f = tri[used[u]];
-    for (int k = 0; k < nm; ++k) {
-      VisitCameraModel(ca.model, [&](auto m) {
-        using Model = decltype(m);
-        problem.AddResidualBlock(PairWandResidualA<Model>::Create(ca.params, f.uv_a[k], offsets[k]),
-                                 nullptr, w);
-        return 0;
-      });
-      VisitCameraModel(cb.model, [&](auto m) {
-        using Model = decltype(m);
-        problem.AddResidualBlock(PairWandResidualB<Model>::Create(cb.params, f.uv_b[k], offsets[k]),
-                                 nullptr, pose_b.q, pose_b.t, w);
-        return 0;
-      });
-      num_obs += 2;  // one in each camera
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    ceres::QuaternionManifold quat;
+    ceres::ProductManifold<ceres::EuclideanManifold<3>, ceres::SphereManifold<3>> wand_manifold;
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    problem.AddParameterBlock(pose_b.q, 4, &quat);
+    problem.AddParameterBlock(pose_b.t, 3);
+    ordering->AddElementToGroup(pose_b.q, 1);
+    ordering->AddElementToGroup(pose_b.t, 1);
+    int num_obs = 0;  // 2-D observations in the BA
+    for (size_t u = 0; u < used.size(); ++u) {
+      double* w = wand_blocks[u].data();
+      problem.AddParameterBlock(w, 6, &wand_manifold);
+      ordering->AddElementToGroup(w, 0);
+      const PairFrame& f = tri[used[u]];
+      for (int k = 0; k < nm; ++k) {
+        VisitCameraModel(ca.model, [&](auto m) {
+          using Model = decltype(m);
+          problem.AddResidualBlock(
+              PairWandResidualA<Model>::Create(ca.params, f.uv_a[k], offsets[k]), nullptr, w);
+          return 0;
+        });
+        VisitCameraModel(cb.model, [&](auto m) {
+          using Model = decltype(m);
+          problem.AddResidualBlock(
+              PairWandResidualB<Model>::Create(cb.params, f.uv_b[k], offsets[k]), nullptr, pose_b.q,
+              pose_b.t, w);
+          return 0;
+        });
+        num_obs += 2;  // one in each camera
+      }
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    so.linear_solver_ordering = ordering;
+    so.max_num_iterations = opt.ba_max_iterations;
+    so.function_tolerance = opt.ba_tolerance;
+    so.gradient_tolerance = opt.ba_tolerance;
+    so.parameter_tolerance = opt.ba_tolerance;
+    so.num_threads = 1;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    if (!summary.IsSolutionUsable()) {
+      out->why = "pairwise bundle adjustment failed: " + summary.message;
+      return false;
+    }
+
+    // 6. result
+    out->b_from_a = pose_b.ToRigid();
+    out->rms_px = std::sqrt(2.0 * summary.final_cost / num_obs);
+    if (ambiguous) {
+      for (int i : used)
+        if (tri[i].swap) out->b_swapped.push_back(tri[i].frame);
+    }
+    if (!(out->rms_px <= opt.max_rms_px)) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "RMS %.3g px after pairwise BA (max %.3g)", out->rms_px,
+                    opt.max_rms_px);
+      out->why = buf;
+      return false;
+    }
+    out->ok = true;
+    return true;
+  };
+
+  // A confirmed pose (a second run agrees) is the pair's. Otherwise (a far
+  // pair seen in a narrow cone, a 2-marker wand) the wand lengths alone can
+  // prefer a wrong basin: on annex seed 2, pair 6-12, RANSAC seed 58, the
+  // smallest median (0.130) belonged to a pose 93 deg off whose pairwise BA
+  // ended at 1.44 px and 104 deg, while candidates 16-25 deg off converge to
+  // the right pose at 1.0 px. The pairwise BA is run from the
+  // kPairBaCandidates best distinct candidates (by the median; more than 5 deg
+  // apart) and the lowest RMS wins.
+  if (confirmed) return finish(cands[best_i], out);
+  std::vector<size_t> order(cands.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t i, size_t j) { return cands[i].spread < cands[j].spread; });
+  std::vector<size_t> picked;
+  for (size_t i : order) {
+    if (picked.size() >= static_cast<size_t>(kPairBaCandidates)) break;
+    if (!picked.empty() && !std::isfinite(cands[i].spread)) break;
+    bool distinct = true;
+    for (size_t j : picked)
+      distinct =
+          distinct &&
+          Eigen::AngleAxisd(cands[i].unit.rotation * cands[j].unit.rotation.conjugate()).angle() >
+              5.0 * M_PI / 180;
+    if (distinct) picked.push_back(i);
+  }
+  PairCalibration chosen;
+  bool have = false;
+  std::string first_why;
+  for (size_t i : picked) {
+    PairCalibration trial = *out;
+    if (finish(cands[i], &trial)) {
+      if (!have || trial.rms_px < chosen.rms_px) chosen = std::move(trial);
+      have = true;
+    } else if (first_why.empty()) {
+      first_why = trial.why;
     }
   }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.linear_solver_ordering = ordering;
-  so.max_num_iterations = opt.ba_max_iterations;
-  so.function_tolerance = opt.ba_tolerance;
-  so.gradient_tolerance = opt.ba_tolerance;
-  so.parameter_tolerance = opt.ba_tolerance;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (!summary.IsSolutionUsable()) {
-    out->why = "pairwise bundle adjustment failed: " + summary.message;
+  if (!have) {
+    out->why = first_why;
     return false;
   }
-
-  // 6. result
-  out->b_from_a = pose_b.ToRigid();
-  out->rms_px = std::sqrt(2.0 * summary.final_cost / num_obs);
-  if (ambiguous) {
-    for (int i : used)
-      if (tri[i].swap) out->b_swapped.push_back(tri[i].frame);
-  }
-  if (!(out->rms_px <= opt.max_rms_px)) {
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "RMS %.3g px after pairwise BA (max %.3g)", out->rms_px,
-                  opt.max_rms_px);
-    out->why = buf;
-    return false;
-  }
-  out->ok = true;
+  *out = std::move(chosen);
   return true;
 }
 
