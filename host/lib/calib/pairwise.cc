@@ -6,6 +6,7 @@
 #include <memory>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -501,24 +502,19 @@ bool CalibratePairIndexed(const std::vector<Camera>& cameras, const WandObservat
               5.0 * M_PI / 180;
     if (distinct) picked.push_back(i);
   }
-  PairCalibration chosen;
-  bool have = false;
-  std::string first_why;
+  // The lowest RMS of those that succeed; when none does, the first's
+  // failure (the smallest median's, as with a single candidate).
+  std::optional<PairCalibration> chosen, first_failure;
   for (size_t i : picked) {
     PairCalibration trial = *out;
     if (finish(cands[i], &trial)) {
-      if (!have || trial.rms_px < chosen.rms_px) chosen = std::move(trial);
-      have = true;
-    } else if (first_why.empty()) {
-      first_why = trial.why;
+      if (!chosen || trial.rms_px < chosen->rms_px) chosen = std::move(trial);
+    } else if (!first_failure) {
+      first_failure = std::move(trial);
     }
   }
-  if (!have) {
-    out->why = first_why;
-    return false;
-  }
-  *out = std::move(chosen);
-  return true;
+  *out = std::move(chosen ? *chosen : *first_failure);
+  return out->ok;
 }
 
 }  // namespace
